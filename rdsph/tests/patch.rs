@@ -14,6 +14,9 @@
 //! - the solution stays mirror-symmetric about `x = 0` and `y = 0` to round-off (checked
 //!   at `t = 0.1 s`, after the impact).
 //!
+//! The case shifts the particles of the two Riemann schemes (`[scheme.shifting]`,
+//! `apply_to = "riemann"`); classical SPH runs unshifted, as the paper's baseline.
+//!
 //! `L/dx = 50` runs in CI; `L/dx = 100, 200` are in the long suite
 //! (`cargo test --release -- --ignored`), which also requires the window means of
 //! R-div(u) and of the Riemann scheme without cleaning to agree within 10 % (the cleaning

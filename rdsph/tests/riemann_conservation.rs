@@ -17,13 +17,6 @@ const SCHEMES: [&str; 3] = ["classical", "riemann", "rdivu"];
 /// acts within the short runs of these tests).
 const SHIFT: &str = "[scheme.shifting]\napply_to = \"all\"\ncoefficient = 20.0";
 
-/// [`SHIFT`] with the free-surface band of the outer two layers only (`surface = 0.95`):
-/// mirror-symmetric to round-off. With the default band (0.99) the mirror error after these
-/// 100 steps is 7e-14 m (rdivu) and 1.6e-11 m (classical), amplified beyond round-off: an
-/// open issue of the shifting (docs/validation.md, "Colliding patches").
-const SHIFT_MIRROR: &str =
-    "[scheme.shifting]\napply_to = \"all\"\ncoefficient = 20.0\nsurface = 0.95";
-
 /// Two patches of `nx x ny` particles (spacing 0.01 m) at `x in [-nx dx, 0]` and
 /// `[0, nx dx]`, moving at `+1` and `-1 m/s`; `c0 = 20 m/s`. `extra` is appended to the
 /// `[scheme]` table.
@@ -199,7 +192,9 @@ fn colliding_patches_stay_mirror_symmetric() {
     let runs = SCHEMES
         .iter()
         .map(|k| (*k, ""))
-        .chain([("rdivu", SHIFT_MIRROR), ("classical", SHIFT_MIRROR)]);
+        // shifting with its default free-surface band: its ramps keep the shift a smooth
+        // function of the pair sums, so round-off stays round-off (hard switches did not)
+        .chain([("rdivu", SHIFT), ("classical", SHIFT)]);
     for (kind, extra) in runs {
         let case = patches_2d(kind, 20, 10, extra);
         let mut sim = Simulation::<2, WendlandC2<2>>::new(&case, "t.toml").unwrap();

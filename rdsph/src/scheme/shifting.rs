@@ -28,6 +28,17 @@
 //! whose support is less than `isolated` full on average (`trace(M_i)/D < isolated`: jet
 //! tips, droplets, filaments) is not moved at all.
 //!
+//! Every one of these rules is a continuous ramp, not a switch: the normal component is
+//! kept with the weight `s((n.M n - surface) / SURFACE_RAMP)`, the whole shift with
+//! `s((trace(M)/D - isolated) / ISOLATED_RAMP)`, and the normal is trusted with the weight
+//! `s(|grad C| h / NORMAL_RAMP)`, where `s` is the smoothstep `3x^2 - 2x^3` on `[0, 1]`.
+//! A hard switch turns a round-off difference between a particle and its mirror image (the
+//! pair sums run in different orders) into a jump of the whole normal shift on one side
+//! only: with the switch at `surface = 0.99`, close to the `n.M n` of a compressed lattice,
+//! that broke the mirror symmetry of the patch test by 3.8e-10 m in 0.1 s (docs/validation.md).
+//! With the ramps `dr` is a Lipschitz function of the pair sums, and round-off stays
+//! round-off.
+//!
 //! Conservation: masses and velocities are untouched, so mass and linear momentum are
 //! conserved exactly as without shifting. Unlike Lind et al. (2012) the particle's `u`,
 //! `rho` and `psi` are not corrected by a Taylor expansion to the new position (that would
@@ -36,12 +47,6 @@
 //! gather driver of [`crate::pairloop`], so the shift, like every rate, is bitwise the same
 //! for any number of threads.
 //!
-//! Known limitation: with the default band (`surface = 0.99`) the mirror symmetry of a
-//! symmetric set-up is kept only to 1e-11 - 4e-10 m after 0.1 s of the patch test (round-off
-//! amplified by the hard band switch, not understood yet); `surface = 0.95` keeps it to
-//! round-off but excites acoustic waves at the free surface (docs/validation.md, "Colliding
-//! patches"). The option is therefore off by default and not used by any shipped case.
-
 use super::{Physics, SchemeKind};
 use crate::boundary::{mirror, PairState};
 use crate::math::{Matrix, Real, Vector};
@@ -79,9 +84,24 @@ impl ApplyTo {
     }
 }
 
-/// Smallest `|grad C| h` (-) for which the outward normal, and with it the free-surface test,
-/// is evaluated; below it a particle counts as in the bulk.
-pub const NORMAL_MIN: Real = 1e-6;
+/// Width of the free-surface ramp in `n . M n` (-): the normal component of the shift is
+/// dropped below `surface` and kept in full above `surface + SURFACE_RAMP`.
+pub const SURFACE_RAMP: Real = 0.01;
+/// Width of the isolated-particle ramp in `trace(M)/D` (-): no shift below `isolated`, the
+/// full shift above `isolated + ISOLATED_RAMP`.
+pub const ISOLATED_RAMP: Real = 0.1;
+/// `|grad C| h` (-) above which the outward normal `-grad C/|grad C|` is trusted in full;
+/// below it the free-surface projection fades out (a truncated support gives `|grad C| h`
+/// of 0.1 or more, a full one round-off, whose direction means nothing).
+pub const NORMAL_RAMP: Real = 0.01;
+
+/// The smoothstep `3x^2 - 2x^3` of `x` clamped to `[0, 1]`: 0 below 0, 1 above 1, with a
+/// continuous first derivative.
+#[inline]
+pub fn smoothstep(x: Real) -> Real {
+    let x = x.clamp(0.0, 1.0);
+    x * x * (3.0 - 2.0 * x)
+}
 
 /// Parameters of the particle shifting: the `scheme.shifting` table of a case.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -95,13 +115,15 @@ pub struct Shifting {
     /// Skillen et al. (2013) and below the 4 that Sun et al.'s (2017) `Ma (2h)^2` amounts to.
     pub coefficient: Real,
     /// Below this support fill along the outward normal, `n . M n`, the shift is tangential
-    /// only (-). Default 0.99: the particles within about `2h` of a free surface, whose
+    /// only, and above `surface + SURFACE_RAMP` it is not restricted, with a smooth ramp
+    /// between (-). Default 0.99: the particles within about `2h` of a free surface, whose
     /// `grad C` is dominated by the truncated support rather than by the distribution
     /// (a lattice gives 0.50, 0.84 and 0.997 in the first three layers with `h = 1.5 dx`;
     /// 0.95 lets the deformed third layer be pushed out against the first two, which
     /// excites acoustic waves: docs/validation.md).
     pub surface: Real,
-    /// Below this mean support fill, `trace(M)/D`, a particle is not shifted at all (-).
+    /// Below this mean support fill, `trace(M)/D`, a particle is not shifted at all, above
+    /// `isolated + ISOLATED_RAMP` it is shifted in full, with a smooth ramp between (-).
     /// Default 0.5 (a flat free surface has 0.75).
     pub isolated: Real,
     /// Cap on `|dr|` per step, as a fraction of `dx` (-). Default 0.05.
@@ -224,20 +246,18 @@ pub fn shift<const D: usize>(
     p: &Shifting,
 ) -> Vector<D> {
     let fill = (0..D).map(|a| m.0[a][a]).sum::<Real>() / D as Real;
-    if fill < p.isolated {
+    let moved = smoothstep((fill - p.isolated) / ISOLATED_RAMP);
+    if moved == 0.0 {
         return Vector::zero();
     }
-    let mut dr = *weighted * (-scale);
+    let mut dr = *weighted * (-scale * moved);
     let g = grad_c.norm();
-    // the normal is only defined where grad C is more than round-off (a truncated support
-    // gives |grad C| h of 0.1 or more): a direction drawn from round-off would make the
-    // free-surface test differ between mirror images of a symmetric set-up
-    if g * h > NORMAL_MIN {
+    let trust = smoothstep(g * h / NORMAL_RAMP);
+    if trust > 0.0 {
         // outward normal: C falls towards the free surface
         let n = *grad_c * (-1.0 / g);
-        if n.dot(&m.mul_vec(&n)) < p.surface {
-            dr -= n * dr.dot(&n);
-        }
+        let keep = smoothstep((n.dot(&m.mul_vec(&n)) - p.surface) / SURFACE_RAMP);
+        dr -= n * (dr.dot(&n) * (1.0 - keep) * trust);
     }
     let cap = p.max_shift * dx;
     let len = dr.norm();
@@ -292,5 +312,50 @@ mod tests {
             (dr.norm() - 0.05).abs() < 1e-15,
             "capped at 0.05 dx: {dr:?}"
         );
+    }
+
+    /// The shift is continuous in its inputs across every threshold: inputs that differ by
+    /// round-off (a particle and its mirror image) give shifts that differ by round-off
+    /// times a bounded slope, not by a jump (the hard switches this replaced failed this).
+    #[test]
+    fn shift_is_continuous_across_the_thresholds() {
+        let p = params();
+        let eps = 1e-12;
+        let scale = 1e-3;
+        // (m, grad C) placed exactly on each threshold: the surface band, the isolated fill,
+        // and a vanishing grad C at a half-empty support
+        let cases: [(Matrix<2>, Vector<2>); 3] = [
+            (Matrix([[1.0, 0.0], [0.0, p.surface]]), Vector([0.05, -0.3])),
+            (
+                Matrix([[p.isolated, 0.0], [0.0, p.isolated]]),
+                Vector([0.2, 0.1]),
+            ),
+            (Matrix([[1.0, 0.0], [0.0, 0.5]]), Vector([1e-6, 0.0])),
+        ];
+        for (m, g) in cases {
+            let w = g * 1.1 + Vector([0.01, 0.02]);
+            let base = shift(&m, &g, &w, scale, (1.0, 1.0), &p);
+            for (da, dg) in [(eps, 0.0), (-eps, 0.0), (0.0, eps), (0.0, -eps)] {
+                let mut m2 = m;
+                m2.0[0][0] += da;
+                m2.0[1][1] += da;
+                let g2 = g + Vector([dg, dg]);
+                let d = shift(&m2, &g2, &w, scale, (1.0, 1.0), &p) - base;
+                // slope bound: |dr| times the steepest ramp's slope (1.5 / width), four times
+                // over for the several terms a perturbation moves; a switch jumps by |dr|
+                let slope = 1.5 / NORMAL_RAMP.min(SURFACE_RAMP).min(ISOLATED_RAMP);
+                let bound = 4.0 * eps * slope * w.norm() * scale;
+                assert!(d.norm() <= bound, "jump {d:?} at m = {m:?}, grad C = {g:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn smoothstep_ends_and_midpoint() {
+        assert_eq!(smoothstep(-1.0), 0.0);
+        assert_eq!(smoothstep(0.0), 0.0);
+        assert_eq!(smoothstep(0.5), 0.5);
+        assert_eq!(smoothstep(1.0), 1.0);
+        assert_eq!(smoothstep(7.0), 1.0);
     }
 }
