@@ -1,11 +1,12 @@
 //! Diagnostics of the residual `div u` of the colliding-patch case (docs/validation.md):
-//! `cargo run --release -p rdsph --example patch_diag -- RES SCHEME [KEY=VALUE]...`
+//! `cargo run --release -p rdsph --features tools --example patch_diag -- RES SCHEME [KEY=VALUE]...`
 //!
 //! At t = 0.5, 0.75, 1.0 s prints the interior RMS of: the corrected `div u` (the metric of
-//! tests/patch.rs), the continuity equation's own divergence `-drho/dt / rho`, `div u`
+//! tests/integration/patch.rs), the continuity equation's own divergence `-drho/dt / rho`, `div u`
 //! Shepard-smoothed over the kernel support once and twice, and what the smoothing removes;
 //! the same split near the free surface and in the deep interior, near the jet and away
-//! from it; `psi`; and a coarse map of the RMS `div u`.
+//! from it; `psi`; and a coarse map of the RMS `div u`. At t = 0.1 s it prints the largest
+//! mirror error of the positions about `x = 0` and `y = 0` (the test's symmetry check).
 
 use rdsph::kernel::WendlandC2;
 use rdsph::math::{Real, Vector};
@@ -46,9 +47,40 @@ fn main() {
         .ok()
         .map(|t| (t.parse::<Real>().unwrap() / 0.002).round() as u32)
         .unwrap_or(500);
+    // mirror partners by initial position (ids are the initial indices)
+    let key = |x: &Vector<2>| ((x[0] * 1e6).round() as i64, (x[1] * 1e6).round() as i64);
+    let index: std::collections::HashMap<(i64, i64), usize> = sim
+        .fluid
+        .x
+        .iter()
+        .zip(&sim.fluid.id)
+        .map(|(x, &id)| (key(x), id as usize))
+        .collect();
+    let mut partners = vec![(0, 0); sim.fluid.len()];
+    for (x, &id) in sim.fluid.x.iter().zip(&sim.fluid.id) {
+        partners[id as usize] = (
+            index[&key(&Vector([-x[0], x[1]]))],
+            index[&key(&Vector([x[0], -x[1]]))],
+        );
+    }
     for k in 1..=kend {
         let t = k as Real * 0.002;
         sim.advance_to(t).unwrap();
+        if k == 50 {
+            let f = &sim.fluid;
+            let mut at = vec![0; f.len()];
+            for (k, &id) in f.id.iter().enumerate() {
+                at[id as usize] = k;
+            }
+            let mut err: Real = 0.0;
+            for (id, &(px, py)) in partners.iter().enumerate() {
+                let (a, bx, by) = (f.x[at[id]], f.x[at[px]], f.x[at[py]]);
+                err = err
+                    .max((a[0] + bx[0]).abs() + (a[1] - bx[1]).abs())
+                    .max((a[0] - by[0]).abs() + (a[1] + by[1]).abs());
+            }
+            println!("t=0.10 mirror error {err:.2e} m");
+        }
         let pk = sim.pressure_at(&origin) / scale;
         if t >= 0.5 - 1e-9 {
             window.push(pk);

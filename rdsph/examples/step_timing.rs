@@ -1,7 +1,7 @@
 //! Times a fixed number of steps of a case file, for quick A/B comparisons of the hot loops
 //! while optimising (the reported figures come from `rdsph bench`).
 //!
-//! `cargo run --release -p rdsph --example step_timing -- CASE.toml STEPS [KEY=VALUE ...]`
+//! `cargo run --release -p rdsph --features tools --example step_timing -- CASE.toml STEPS [KEY=VALUE ...]`
 //! (single-threaded unless `RAYON_NUM_THREADS` says otherwise).
 
 use rdsph::kernel::WendlandC2;

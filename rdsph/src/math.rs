@@ -242,6 +242,41 @@ impl<const D: usize> Matrix<D> {
             _ => unreachable!("only 1-, 2- and 3-D are supported"),
         }
     }
+    /// Smallest eigenvalue of the symmetric part `(M + M^T)/2` (D = 1, 2 or 3), in closed
+    /// form (the trigonometric solution of the cubic in 3-D). It is a Lipschitz function of
+    /// the entries (Weyl's inequality), unlike any eigenvector, and invariant under a
+    /// reflection of the axes: mirror images give the same value to round-off.
+    pub fn min_symmetric_eigenvalue(&self) -> Real {
+        let m = &self.0;
+        let s = |a: usize, b: usize| 0.5 * (m[a][b] + m[b][a]);
+        match D {
+            1 => m[0][0],
+            2 => {
+                let (a, b, d) = (m[0][0], s(0, 1), m[1][1]);
+                0.5 * (a + d) - (0.25 * (a - d) * (a - d) + b * b).sqrt()
+            }
+            3 => {
+                let q = (m[0][0] + m[1][1] + m[2][2]) / 3.0;
+                let off = s(0, 1) * s(0, 1) + s(0, 2) * s(0, 2) + s(1, 2) * s(1, 2);
+                let diag = (m[0][0] - q).powi(2) + (m[1][1] - q).powi(2) + (m[2][2] - q).powi(2);
+                let p = ((diag + 2.0 * off) / 6.0).sqrt();
+                if p <= Real::EPSILON * q.abs() || p == 0.0 {
+                    return q;
+                }
+                // B = (M - q I)/p; r = det(B)/2 in [-1, 1]
+                let mut b = Matrix::<3>::zero();
+                for a in 0..3 {
+                    for c in 0..3 {
+                        b.0[a][c] = (s(a, c) - if a == c { q } else { 0.0 }) / p;
+                    }
+                }
+                let r = (0.5 * b.det()).clamp(-1.0, 1.0);
+                let phi = r.acos() / 3.0;
+                q + 2.0 * p * (phi + 2.0 * std::f64::consts::PI / 3.0).cos()
+            }
+            _ => unreachable!("only 1-, 2- and 3-D are supported"),
+        }
+    }
     /// Frobenius norm.
     pub fn norm(&self) -> Real {
         self.0.iter().flatten().map(|x| x * x).sum::<Real>().sqrt()
@@ -350,5 +385,35 @@ mod tests {
     fn singular_matrix_has_no_inverse() {
         let m = Matrix([[1.0, 2.0], [2.0, 4.0]]);
         assert!(m.try_inverse(1e-12).is_none());
+    }
+
+    /// The smallest eigenvalue of rotated diagonal matrices is the smallest diagonal entry,
+    /// in 2-D and 3-D, also for repeated eigenvalues.
+    #[test]
+    fn min_symmetric_eigenvalue_of_rotated_diagonals() {
+        let (c, s) = (0.3f64.cos(), 0.3f64.sin());
+        let r2 = Matrix([[c, -s], [s, c]]);
+        let d2 = Matrix([[0.5, 0.0], [0.0, 1.0]]);
+        let m2 = r2 * d2 * r2.transpose();
+        assert!((m2.min_symmetric_eigenvalue() - 0.5).abs() < 1e-14);
+        // rotation about z then about x
+        let rz = Matrix([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]);
+        let rx = Matrix([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]]);
+        let r3 = rx * rz;
+        for (diag, min) in [
+            ([0.8, 0.5, 1.0], 0.5),
+            ([1.0, 1.0, 0.7], 0.7),
+            ([0.6, 0.6, 0.9], 0.6),
+            ([1.0, 1.0, 1.0], 1.0),
+        ] {
+            let mut d3 = Matrix::<3>::zero();
+            for k in 0..3 {
+                d3.0[k][k] = diag[k];
+            }
+            let m3 = r3 * d3 * r3.transpose();
+            let l = m3.min_symmetric_eigenvalue();
+            assert!((l - min).abs() < 1e-12, "{diag:?}: {l}");
+        }
+        assert_eq!(Matrix([[0.25]]).min_symmetric_eigenvalue(), 0.25);
     }
 }

@@ -760,6 +760,7 @@ fn validate(c: &Case, file: &str) -> Result<(), CaseError> {
         }
     }
     positive("scheme.shifting.max_shift", sh.max_shift)?;
+    positive("scheme.shifting.surface_width", sh.surface_width)?;
     positive("limits.max_speed_over_c0", c.limits.max_speed_over_c0)?;
     positive("limits.min_dt_ratio", c.limits.min_dt_ratio)?;
     positive("limits.max_density_change", c.limits.max_density_change)?;

@@ -22,22 +22,26 @@
 //! particles are shifted away from walls as from each other, never into them.
 //!
 //! Free surface (no shift across it): with `n_i = -grad C / |grad C|` the outward normal
-//! and `M_i` the correction matrix of SCHEME.md section 5, a particle whose support is less
-//! than `surface` full along the normal (`n_i . M_i n_i < surface`; 1 in the bulk, about
-//! 1/2 at a flat free surface) moves only along the surface, `dr - (dr . n_i) n_i`, and one
-//! whose support is less than `isolated` full on average (`trace(M_i)/D < isolated`: jet
-//! tips, droplets, filaments) is not moved at all.
+//! and `M_i` the correction matrix of SCHEME.md section 5, a particle whose support is not
+//! full in some direction (smallest eigenvalue of `M_i` below `surface`; 1 in the bulk,
+//! about 1/2 at a flat free surface) moves only along the surface, `dr - (dr . n_i) n_i`,
+//! and one whose support is less than `isolated` full on average (`trace(M_i)/D <
+//! isolated`: jet tips, droplets, filaments) is not moved at all.
 //!
 //! Every one of these rules is a continuous ramp, not a switch: the normal component is
-//! kept with the weight `s((n.M n - surface) / SURFACE_RAMP)`, the whole shift with
-//! `s((trace(M)/D - isolated) / ISOLATED_RAMP)`, and the normal is trusted with the weight
+//! kept with the weight `s((lambda_min(M) - surface) / surface_width)`, the whole shift with
+//! `s((trace(M)/D - isolated) / ISOLATED_RAMP)`, and the projection acts with the weight
 //! `s(|grad C| h / NORMAL_RAMP)`, where `s` is the smoothstep `3x^2 - 2x^3` on `[0, 1]`.
 //! A hard switch turns a round-off difference between a particle and its mirror image (the
 //! pair sums run in different orders) into a jump of the whole normal shift on one side
-//! only: with the switch at `surface = 0.99`, close to the `n.M n` of a compressed lattice,
-//! that broke the mirror symmetry of the patch test by 3.8e-10 m in 0.1 s (docs/validation.md).
-//! With the ramps `dr` is a Lipschitz function of the pair sums, and round-off stays
-//! round-off.
+//! only: with a switch at `n.M n = 0.99` the patch test lost its mirror symmetry by
+//! 3.8e-10 m in 0.1 s (docs/validation.md). The band is tested on the smallest eigenvalue,
+//! a Lipschitz function of the positions, and not on `n.M n`: in the bulk `grad C` is
+//! nearly zero and its direction, with `n.M n`, swings with the smallest displacement.
+//!
+//! Known limitation: at L/dx = 200 the shifted patch test still loses its mirror symmetry
+//! within 0.1 s (1 cm from round-off; 1.8e-13 m at L/dx = 100 and 8e-15 m at 50): the
+//! shift has a mode that grows, not yet understood, so no shipped case switches it on.
 //!
 //! Conservation: masses and velocities are untouched, so mass and linear momentum are
 //! conserved exactly as without shifting. Unlike Lind et al. (2012) the particle's `u`,
@@ -84,9 +88,6 @@ impl ApplyTo {
     }
 }
 
-/// Width of the free-surface ramp in `n . M n` (-): the normal component of the shift is
-/// dropped below `surface` and kept in full above `surface + SURFACE_RAMP`.
-pub const SURFACE_RAMP: Real = 0.01;
 /// Width of the isolated-particle ramp in `trace(M)/D` (-): no shift below `isolated`, the
 /// full shift above `isolated + ISOLATED_RAMP`.
 pub const ISOLATED_RAMP: Real = 0.1;
@@ -114,14 +115,18 @@ pub struct Shifting {
     /// Coefficient `A` of `dr = -A h U dt grad C` (-). Default 2, within the range 1-6 of
     /// Skillen et al. (2013) and below the 4 that Sun et al.'s (2017) `Ma (2h)^2` amounts to.
     pub coefficient: Real,
-    /// Below this support fill along the outward normal, `n . M n`, the shift is tangential
-    /// only, and above `surface + SURFACE_RAMP` it is not restricted, with a smooth ramp
-    /// between (-). Default 0.99: the particles within about `2h` of a free surface, whose
+    /// Below this support fill in the emptiest direction, the smallest eigenvalue of `M`,
+    /// the shift is tangential only, and above `surface + surface_width` it is not
+    /// restricted, with a smooth ramp between (-). Default 0.98: the particles within about `2h` of a free surface, whose
     /// `grad C` is dominated by the truncated support rather than by the distribution
     /// (a lattice gives 0.50, 0.84 and 0.997 in the first three layers with `h = 1.5 dx`;
-    /// 0.95 lets the deformed third layer be pushed out against the first two, which
-    /// excites acoustic waves: docs/validation.md).
+    /// a band that lets the deformed third layer, 0.94-0.97, be pushed out against the
+    /// first two excites acoustic waves: docs/validation.md).
     pub surface: Real,
+    /// Width of the free-surface ramp in the smallest eigenvalue of `M` (-): the normal component grows from
+    /// none at `surface` to all of it at `surface + surface_width`. Default 0.02 (a steeper
+    /// ramp amplifies round-off: module docs). Positive.
+    pub surface_width: Real,
     /// Below this mean support fill, `trace(M)/D`, a particle is not shifted at all, above
     /// `isolated + ISOLATED_RAMP` it is shifted in full, with a smooth ramp between (-).
     /// Default 0.5 (a flat free surface has 0.75).
@@ -135,7 +140,8 @@ impl Default for Shifting {
         Self {
             apply_to: ApplyTo::None,
             coefficient: 2.0,
-            surface: 0.99,
+            surface: 0.98,
+            surface_width: 0.02,
             isolated: 0.5,
             max_shift: 0.05,
         }
@@ -256,7 +262,7 @@ pub fn shift<const D: usize>(
     if trust > 0.0 {
         // outward normal: C falls towards the free surface
         let n = *grad_c * (-1.0 / g);
-        let keep = smoothstep((n.dot(&m.mul_vec(&n)) - p.surface) / SURFACE_RAMP);
+        let keep = smoothstep((m.min_symmetric_eigenvalue() - p.surface) / p.surface_width);
         dr -= n * (dr.dot(&n) * (1.0 - keep) * trust);
     }
     let cap = p.max_shift * dx;
@@ -343,7 +349,7 @@ mod tests {
                 let d = shift(&m2, &g2, &w, scale, (1.0, 1.0), &p) - base;
                 // slope bound: |dr| times the steepest ramp's slope (1.5 / width), four times
                 // over for the several terms a perturbation moves; a switch jumps by |dr|
-                let slope = 1.5 / NORMAL_RAMP.min(SURFACE_RAMP).min(ISOLATED_RAMP);
+                let slope = 1.5 / NORMAL_RAMP.min(p.surface_width).min(ISOLATED_RAMP);
                 let bound = 4.0 * eps * slope * w.norm() * scale;
                 assert!(d.norm() <= bound, "jump {d:?} at m = {m:?}, grad C = {g:?}");
             }

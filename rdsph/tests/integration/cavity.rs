@@ -33,13 +33,13 @@
 //!   right wall (docs/validation.md): there the bound is the wall's thickness, 3 dx.
 //!
 //! `L/dx = 30` runs in CI (about 12 s for classical and 45 s for R-div(u) on 2 cores);
-//! `L/dx = 60` is `#[ignore]`d (`cargo test -p rdsph --test cavity -- --ignored
+//! `L/dx = 60` is `#[ignore]`d (`cargo test -p rdsph --test integration -- cavity:: --ignored
 //! --nocapture`, about 80 s for classical and 320 s for R-div(u) on 2 cores).
 
 // index loops over vector components and matrix rows read better here, as in the library
 #![allow(clippy::needless_range_loop)]
 
-mod common;
+use crate::common;
 
 use rdsph::kernel::{Kernel, WendlandC2};
 use rdsph::math::{Real, Vector};

@@ -1,6 +1,6 @@
 //! Results are bitwise identical for any number of threads (gather loops, stable sorts).
 
-mod common;
+use crate::common;
 
 use rdsph::kernel::WendlandC2;
 use rdsph::Simulation;

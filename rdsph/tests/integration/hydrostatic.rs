@@ -5,7 +5,7 @@
 //! pressures must be `rho0 g depth` within 2 %, no particle may cross a wall, and the
 //! kinetic energy of the transient must decay.
 
-mod common;
+use crate::common;
 
 use rdsph::kernel::WendlandC2;
 use rdsph::Simulation;

@@ -14,7 +14,7 @@
 //!
 //! The shallow-water (Ritter) front `Z = 1 + 2T` must bound the front from above.
 
-mod common;
+use crate::common;
 
 use rdsph::kernel::WendlandC2;
 use rdsph::Simulation;

@@ -14,9 +14,6 @@
 //! - the solution stays mirror-symmetric about `x = 0` and `y = 0` to round-off (checked
 //!   at `t = 0.1 s`, after the impact).
 //!
-//! The case shifts the particles of the two Riemann schemes (`[scheme.shifting]`,
-//! `apply_to = "riemann"`); classical SPH runs unshifted, as the paper's baseline.
-//!
 //! `L/dx = 50` runs in CI; `L/dx = 100, 200` are in the long suite
 //! (`cargo test --release -- --ignored`), which also requires the window means of
 //! R-div(u) and of the Riemann scheme without cleaning to agree within 10 % (the cleaning
@@ -26,7 +23,7 @@
 //! at `L/dx = 50` the means differ by 25-45 %, at 100 classical is 15 % below R-div(u)
 //! (reported in docs/validation.md, not asserted).
 
-mod common;
+use crate::common;
 
 use rdsph::kernel::WendlandC2;
 use rdsph::math::{Real, Vector};

@@ -12,9 +12,9 @@
 //! The constant-velocity check runs at `L/dx = 141` in CI (the wedge wetted by 6 and 9
 //! spacings at the two times; at 94 the first is 4 spacings, where the spray root is one
 //! particle and the peak is 40 % off); `L/dx = 188` is in the long suite
-//! (`cargo test --release -p rdsph --test wedge -- --ignored --nocapture`).
+//! (`cargo test --release -p rdsph --test integration -- wedge:: --ignored --nocapture`).
 
-mod common;
+use crate::common;
 
 use rdsph::kernel::WendlandC2;
 use rdsph::math::Real;

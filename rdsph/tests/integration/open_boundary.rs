@@ -7,10 +7,10 @@
 //! - Still water next to a damping zone stays at rest and hydrostatic.
 //! - The zones keep results bitwise identical for 1 and 2 threads.
 //!
-//! `cargo test --release -p rdsph --test open_boundary -- --nocapture` prints the measured
+//! `cargo test --release -p rdsph --test integration -- open_boundary:: --nocapture` prints the measured
 //! reflection coefficients.
 
-mod common;
+use crate::common;
 
 use rdsph::kernel::WendlandC2;
 use rdsph::math::{Real, Vector};

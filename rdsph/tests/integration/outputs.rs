@@ -2,7 +2,7 @@
 //! recorded in `case.resolved.toml`, and a rerun in the same folder leaves no file of the
 //! earlier run behind.
 
-mod common;
+use crate::common;
 
 use rdsph::{run_case, RunOptions};
 use std::path::{Path, PathBuf};

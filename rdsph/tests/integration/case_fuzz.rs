@@ -3,7 +3,7 @@
 //! accepted case lays out at most the particles its estimate allows.
 //!
 //! 256 cases per property by default (a few seconds in `cargo test --release`); longer runs:
-//! `PROPTEST_CASES=100000 cargo test --release -p rdsph --test case_fuzz`.
+//! `PROPTEST_CASES=100000 cargo test --release -p rdsph --test integration -- case_fuzz::`.
 
 use proptest::prelude::*;
 use proptest::test_runner::Config;

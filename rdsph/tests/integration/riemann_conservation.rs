@@ -320,6 +320,7 @@ fn scheme_tables_parse_with_defaults_and_reject_unknown_keys() {
         ("scheme.shifting.coefficient=-1", "coefficient"),
         ("scheme.shifting.surface=1.5", "surface"),
         ("scheme.shifting.max_shift=0", "max_shift"),
+        ("scheme.shifting.surface_width=0", "surface_width"),
     ] {
         let err = rdsph::case::parse(&text, "t.toml", "t", &[o.to_string()]).unwrap_err();
         assert!(err.key.contains(key), "{o}: {err}");

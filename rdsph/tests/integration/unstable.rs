@@ -1,6 +1,6 @@
 //! A run that goes unstable stops with a diagnosis in `summary.json` and keeps what it wrote.
 
-mod common;
+use crate::common;
 
 use rdsph::{run_case, RunOptions};
 

@@ -83,7 +83,7 @@ fn fixed_body_feels_the_hydrostatic_force() {
         h[0].2[1],
         100.0 * (fy / buoyancy - 1.0)
     );
-    // 3 %: the hydrostatic pressure itself is 0.5 % off (tests/hydrostatic.rs) and the
+    // 3 %: the hydrostatic pressure itself is 0.5 % off (tests/integration/hydrostatic.rs) and the
     // body is only 5 particle spacings deep in the water
     assert!((fy / buoyancy - 1.0).abs() < 0.03, "F_y {fy} vs {buoyancy}");
     assert!((h[0].2[1] / buoyancy - 1.0).abs() < 0.03);

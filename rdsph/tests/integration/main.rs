@@ -1,0 +1,23 @@
+//! The integration and validation tests of `rdsph`, one module per subject, in one test
+//! binary: every test file used to be its own binary, and each one compiled and optimised
+//! its own copy of the generic solver (`Simulation<D, K>` is instantiated where it is used),
+//! which made the build of the test suite most of the CI time. Run one subject with a
+//! filter, e.g. `cargo test -p rdsph --test integration -- patch::`, and the long suite
+//! with `cargo test --release -p rdsph --test integration -- --ignored`.
+
+mod common;
+
+mod bodies;
+mod case_errors;
+mod case_fuzz;
+mod cavity;
+mod dambreak;
+mod determinism;
+mod hydrostatic;
+mod open_boundary;
+mod outputs;
+mod patch;
+mod riemann_conservation;
+mod soak;
+mod unstable;
+mod wedge;
