@@ -39,9 +39,11 @@
 //! a Lipschitz function of the positions, and not on `n.M n`: in the bulk `grad C` is
 //! nearly zero and its direction, with `n.M n`, swings with the smallest displacement.
 //!
-//! Known limitation: at L/dx = 200 the shifted patch test still loses its mirror symmetry
-//! within 0.1 s (1 cm from round-off; 1.8e-13 m at L/dx = 100 and 8e-15 m at 50): the
-//! shift has a mode that grows, not yet understood, so no shipped case switches it on.
+//! Known limitation: at L/dx = 200 the shifted R-div(u) patch test still loses its mirror
+//! symmetry within 0.1 s (1 cm from round-off; 1.8e-13 m at L/dx = 100 and 8e-15 m at 50).
+//! It takes both this projection and the cleaning's local decay speed `sqrt(max(p, 0)/rho)`,
+//! whose slope is infinite at the `p = 0` of the free surface. Without either the error
+//! stays below 1e-11 m. No shipped case switches shifting on.
 //!
 //! Conservation: masses and velocities are untouched, so mass and linear momentum are
 //! conserved exactly as without shifting. Unlike Lind et al. (2012) the particle's `u`,
