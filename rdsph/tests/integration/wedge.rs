@@ -9,10 +9,12 @@
 //!   agrees, in value and in position, and is of the size of the similarity solution of
 //!   Zhao & Faltinsen (1993), `Cp_max = 6.93` at 30 degrees (docs/validation.md).
 //!
-//! The constant-velocity check runs at `L/dx = 141` in CI (the wedge wetted by 6 and 9
-//! spacings at the two times; at 94 the first is 4 spacings, where the spray root is one
-//! particle and the peak is 40 % off); `L/dx = 188` is in the long suite
-//! (`cargo test --release -p rdsph --test integration -- wedge:: --ignored --nocapture`).
+//! The constant-velocity check runs at `L/dx = 141` and `188` in the long suite (the wedge
+//! wetted by 6 and 9 spacings at the two times at 141; at 94 the first is 4 spacings, where
+//! the spray root is one particle and the peak is 40 % off):
+//! `cargo test --release -p rdsph --test integration -- wedge:: --ignored --nocapture`.
+//! The L/dx = 141 run takes 2.5 min of the 2 CI cores, too long for CI's 20-minute budget;
+//! the free fall runs in CI.
 
 use crate::common;
 
@@ -133,6 +135,7 @@ fn constant_velocity(resolution: u32, tol: Real) {
 }
 
 #[test]
+#[ignore = "long: run with cargo test --release -- --ignored"]
 fn constant_velocity_pressure_is_self_similar_l141() {
     constant_velocity(141, 0.2);
 }
