@@ -260,7 +260,7 @@ impl<const D: usize> Matrix<D> {
                 let off = s(0, 1) * s(0, 1) + s(0, 2) * s(0, 2) + s(1, 2) * s(1, 2);
                 let diag = (m[0][0] - q).powi(2) + (m[1][1] - q).powi(2) + (m[2][2] - q).powi(2);
                 let p = ((diag + 2.0 * off) / 6.0).sqrt();
-                if p <= Real::EPSILON * q.abs() || p == 0.0 {
+                if p <= Real::EPSILON * q.abs() {
                     return q;
                 }
                 // B = (M - q I)/p; r = det(B)/2 in [-1, 1]

@@ -440,25 +440,22 @@ fn check(r: &CavityRun, rms_tol: Real, max_tol: Real, centre_tol: Real, escape_t
     );
 }
 
-// one test per scheme, so that the test harness runs the two in parallel
+/// The L/dx = 30 check of one scheme; one test per scheme, so that the test harness runs
+/// the two at once.
+fn ghia_at_l30(scheme: &str) {
+    let r = run(scheme, 30, 15.0);
+    check(&r, 0.05, 0.1, 0.05, 0.5);
+    println!("combined u, v RMS error: {scheme} {:.4}", r.combined_rms());
+}
+
 #[test]
 fn cavity_re100_matches_ghia_at_l30_classical() {
-    let classical = run("classical", 30, 15.0);
-    check(&classical, 0.05, 0.1, 0.05, 0.5);
-    println!(
-        "combined u, v RMS error: classical {:.4}",
-        classical.combined_rms()
-    );
+    ghia_at_l30("classical");
 }
 
 #[test]
 fn cavity_re100_matches_ghia_at_l30_rdivu() {
-    let rdivu = run("rdivu", 30, 15.0);
-    check(&rdivu, 0.05, 0.1, 0.05, 0.5);
-    println!(
-        "combined u, v RMS error: R-div(u) {:.4}",
-        rdivu.combined_rms()
-    );
+    ghia_at_l30("rdivu");
 }
 
 #[test]
