@@ -8,7 +8,7 @@
 //! from it; `psi`; and a coarse map of the RMS `div u`. At t = 0.1 s it prints the largest
 //! mirror error of the positions about `x = 0` and `y = 0` (the test's symmetry check).
 
-use rdsph::kernel::WendlandC2;
+use rdsph::kernel::{Kernel, WendlandC2};
 use rdsph::math::{Real, Vector};
 use rdsph::neighbours::CellGrid;
 use rdsph::Simulation;
@@ -66,20 +66,31 @@ fn main() {
     for k in 1..=kend {
         let t = k as Real * 0.002;
         sim.advance_to(t).unwrap();
-        if k == 50 {
+        // MIRROR_EVERY=n: the mirror error every n output steps up to 0.1 s, with the
+        // number of particles off by more than 1e-9 m and where the worst one is
+        let every = std::env::var("MIRROR_EVERY").ok().map(|v| v.parse::<u32>().unwrap());
+        if k == 50 || (k < 50 && every.is_some_and(|n| k % n == 0)) {
             let f = &sim.fluid;
             let mut at = vec![0; f.len()];
             for (k, &id) in f.id.iter().enumerate() {
                 at[id as usize] = k;
             }
-            let mut err: Real = 0.0;
+            let (mut err, mut worst, mut off): (Real, Vector<2>, usize) = (0.0, Vector([0.0; 2]), 0);
             for (id, &(px, py)) in partners.iter().enumerate() {
                 let (a, bx, by) = (f.x[at[id]], f.x[at[px]], f.x[at[py]]);
-                err = err
-                    .max((a[0] + bx[0]).abs() + (a[1] - bx[1]).abs())
+                let e = ((a[0] + bx[0]).abs() + (a[1] - bx[1]).abs())
                     .max((a[0] - by[0]).abs() + (a[1] + by[1]).abs());
+                if e > 1e-9 {
+                    off += 1;
+                }
+                if e > err {
+                    (err, worst) = (e, a);
+                }
             }
-            println!("t=0.10 mirror error {err:.2e} m");
+            println!(
+                "t={t:.3} mirror error {err:.2e} m at ({:.3}, {:.3}), {off} particles off by > 1e-9 m",
+                worst[0], worst[1]
+            );
         }
         let pk = sim.pressure_at(&origin) / scale;
         if t >= 0.5 - 1e-9 {
@@ -119,6 +130,25 @@ fn main() {
                 })
                 .collect()
         };
+        // the same divergence without M^-1: sum_j V_j (u_j - u_i) . grad_i W_ij
+        let kern = WendlandC2::<2>::new(h);
+        let raw: Vec<Real> = (0..n)
+            .map(|i| {
+                let mut s = 0.0;
+                for j in grid.neighbours_of(&f.x, &f.x[i], 2.0 * h) {
+                    let xij = f.x[i] - f.x[j];
+                    let r = xij.norm();
+                    if j != i && r > 0.0 && r < 2.0 * h {
+                        s += vol[j] * kern.dw_over_r(r) * (f.v[j] - f.v[i]).dot(&xij);
+                    }
+                }
+                if interior[i] {
+                    s
+                } else {
+                    0.0
+                }
+            })
+            .collect();
         let s1 = smooth(&div);
         let s2 = smooth(&s1);
         let hp: Vec<Real> = (0..n).map(|i| div[i] - s1[i]).collect();
@@ -131,8 +161,9 @@ fn main() {
         let away: Vec<bool> = (0..n).map(|i| m[i] && f.x[i][0].abs() >= 0.3).collect();
         let cint: Vec<bool> = (0..n).map(|i| m[i] && cont[i].is_finite()).collect();
         println!(
-            "t={t:.2} div {:.4} cont {:.4} S1 {:.4} S2 {:.4} div-S1 {:.4} | deep {:.4} (S1 {:.4}) shallow {:.4} (S1 {:.4}) | jet {:.4} away {:.4} (S1 {:.4}) | psi {:.1} p {:.1} Pa | n_int {} of {}",
+            "t={t:.2} div {:.4} uncorrected {:.4} cont {:.4} S1 {:.4} S2 {:.4} div-S1 {:.4} | deep {:.4} (S1 {:.4}) shallow {:.4} (S1 {:.4}) | jet {:.4} away {:.4} (S1 {:.4}) | psi {:.1} p {:.1} Pa | n_int {} of {}",
             rms(&div, &vol, m),
+            rms(&raw, &vol, m),
             rms(&cont, &vol, &cint),
             rms(&s1, &vol, m),
             rms(&s2, &vol, m),

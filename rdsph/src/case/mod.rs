@@ -759,6 +759,15 @@ fn validate(c: &Case, file: &str) -> Result<(), CaseError> {
             );
         }
     }
+    let cl = &c.scheme.cleaning;
+    for (k, v) in [("sigma", cl.sigma), ("kappa", cl.kappa)] {
+        if v < 0.0 || !v.is_finite() {
+            return err(
+                &format!("scheme.cleaning.{k}"),
+                format!("must be >= 0, got {v}"),
+            );
+        }
+    }
     positive("scheme.shifting.max_shift", sh.max_shift)?;
     positive("scheme.shifting.surface_width", sh.surface_width)?;
     positive("limits.max_speed_over_c0", c.limits.max_speed_over_c0)?;

@@ -672,6 +672,21 @@ fn unphysical_parameters() {
     check(&e, FILE, "cfl", "must be positive, got 0");
     let e = fail(&edit("max = [1.0, 0.5] }", "max = [1.0, 0.02] }"), &[]);
     check(&e, FILE, "fluid[0].box", "thinner than dx = 0.05 on axis 1");
+    // a negative decay coefficient would make psi grow instead of decay
+    let e = fail(BASE, &["scheme.cleaning.sigma=-1"]);
+    check(
+        &e,
+        "case.toml (--set scheme.cleaning.sigma=-1)",
+        "scheme.cleaning.sigma",
+        "must be >= 0, got -1",
+    );
+    let e = fail(BASE, &["scheme.cleaning.kappa=nan"]);
+    check(
+        &e,
+        "case.toml (--set scheme.cleaning.kappa=nan)",
+        "scheme.cleaning.kappa",
+        "must be >= 0, got NaN",
+    );
 }
 
 #[test]
