@@ -68,14 +68,17 @@ fn main() {
         sim.advance_to(t).unwrap();
         // MIRROR_EVERY=n: the mirror error every n output steps up to 0.1 s, with the
         // number of particles off by more than 1e-9 m and where the worst one is
-        let every = std::env::var("MIRROR_EVERY").ok().map(|v| v.parse::<u32>().unwrap());
+        let every = std::env::var("MIRROR_EVERY")
+            .ok()
+            .map(|v| v.parse::<u32>().unwrap());
         if k == 50 || (k < 50 && every.is_some_and(|n| k % n == 0)) {
             let f = &sim.fluid;
             let mut at = vec![0; f.len()];
             for (k, &id) in f.id.iter().enumerate() {
                 at[id as usize] = k;
             }
-            let (mut err, mut worst, mut off): (Real, Vector<2>, usize) = (0.0, Vector([0.0; 2]), 0);
+            let (mut err, mut worst, mut off): (Real, Vector<2>, usize) =
+                (0.0, Vector([0.0; 2]), 0);
             for (id, &(px, py)) in partners.iter().enumerate() {
                 let (a, bx, by) = (f.x[at[id]], f.x[at[px]], f.x[at[py]]);
                 let e = ((a[0] + bx[0]).abs() + (a[1] - bx[1]).abs())

@@ -41,9 +41,12 @@
 //!
 //! Known limitation: at L/dx = 200 the shifted R-div(u) patch test still loses its mirror
 //! symmetry within 0.1 s (1 cm from round-off; 1.8e-13 m at L/dx = 100 and 8e-15 m at 50).
-//! It takes both this projection and the cleaning's local decay speed `sqrt(max(p, 0)/rho)`,
-//! whose slope is infinite at the `p = 0` of the free surface. Without either the error
-//! stays below 1e-11 m. No shipped case switches shifting on.
+//! It takes both this projection and the cleaning's local decay speed `sqrt(max(p, 0)/rho)`:
+//! without either the error stays below 1e-11 m. The asymmetry grows from about 0.04 s on,
+//! by a factor of about 2 every 2 ms, at the root of the downward jet, in the particles
+//! nearest the plane `x = 0` (0.2-0.4 dx from it). It is not the infinite slope of the
+//! square root at `p = 0`: a floor on the decay speed (1 % or 5 % of `c0`) leaves it at
+//! 1e-2 m. No shipped case switches shifting on.
 //!
 //! Conservation: masses and velocities are untouched, so mass and linear momentum are
 //! conserved exactly as without shifting. Unlike Lind et al. (2012) the particle's `u`,

@@ -22,6 +22,10 @@
 //! schemes (RMS 0.5 to 3 times `rho0 U^2`) makes their window means depend on its phase:
 //! at `L/dx = 50` the means differ by 25-45 %, at 100 classical is 15 % below R-div(u)
 //! (reported in docs/validation.md, not asserted).
+//!
+//! The case sets the Riemann limiter's `eta` to `c0/U = 20` (cases/patch.toml says why).
+//! With SCHEME.md's default `eta = 3` the `L/dx = 200` run fails on `div u`: 0.94 of
+//! classical SPH's, against 0.47 with `eta = 20` (docs/validation.md, "Colliding patches").
 
 use crate::common;
 
