@@ -63,14 +63,14 @@ fn main() {
             index[&key(&Vector([x[0], -x[1]]))],
         );
     }
+    // MIRROR_EVERY=n: the mirror error every n output steps up to 0.1 s, with the number of
+    // particles off by more than 1e-9 m and where the worst one is
+    let every = std::env::var("MIRROR_EVERY")
+        .ok()
+        .map(|v| v.parse::<u32>().unwrap());
     for k in 1..=kend {
         let t = k as Real * 0.002;
         sim.advance_to(t).unwrap();
-        // MIRROR_EVERY=n: the mirror error every n output steps up to 0.1 s, with the
-        // number of particles off by more than 1e-9 m and where the worst one is
-        let every = std::env::var("MIRROR_EVERY")
-            .ok()
-            .map(|v| v.parse::<u32>().unwrap());
         if k == 50 || (k < 50 && every.is_some_and(|n| k % n == 0)) {
             let f = &sim.fluid;
             let mut at = vec![0; f.len()];

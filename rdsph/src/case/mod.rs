@@ -722,6 +722,13 @@ fn validate(c: &Case, file: &str) -> Result<(), CaseError> {
             ))
         }
     };
+    let non_negative = |k: &str, v: Real| -> Result<(), CaseError> {
+        if v >= 0.0 && v.is_finite() {
+            Ok(())
+        } else {
+            Err(CaseError::new(file, k, format!("must be >= 0, got {v}")))
+        }
+    };
     positive("h_over_dx", c.h_over_dx)?;
     positive("rho0", c.rho0)?;
     positive("u_ref", c.u_ref)?;
@@ -741,16 +748,9 @@ fn validate(c: &Case, file: &str) -> Result<(), CaseError> {
     if let Some(v) = c.checkpoint_wall_interval {
         positive("checkpoint_wall_interval", v)?;
     }
-    if c.viscosity < 0.0 || !c.viscosity.is_finite() {
-        return err("viscosity", format!("must be >= 0, got {}", c.viscosity));
-    }
+    non_negative("viscosity", c.viscosity)?;
     let sh = &c.scheme.shifting;
-    if sh.coefficient < 0.0 || !sh.coefficient.is_finite() {
-        return err(
-            "scheme.shifting.coefficient",
-            format!("must be >= 0, got {}", sh.coefficient),
-        );
-    }
+    non_negative("scheme.shifting.coefficient", sh.coefficient)?;
     for (k, v) in [("surface", sh.surface), ("isolated", sh.isolated)] {
         if !(0.0..=1.0).contains(&v) {
             return err(
@@ -759,15 +759,8 @@ fn validate(c: &Case, file: &str) -> Result<(), CaseError> {
             );
         }
     }
-    let cl = &c.scheme.cleaning;
-    for (k, v) in [("sigma", cl.sigma), ("kappa", cl.kappa)] {
-        if v < 0.0 || !v.is_finite() {
-            return err(
-                &format!("scheme.cleaning.{k}"),
-                format!("must be >= 0, got {v}"),
-            );
-        }
-    }
+    non_negative("scheme.cleaning.sigma", c.scheme.cleaning.sigma)?;
+    non_negative("scheme.cleaning.kappa", c.scheme.cleaning.kappa)?;
     positive("scheme.shifting.max_shift", sh.max_shift)?;
     positive("scheme.shifting.surface_width", sh.surface_width)?;
     positive("limits.max_speed_over_c0", c.limits.max_speed_over_c0)?;
