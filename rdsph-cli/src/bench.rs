@@ -577,6 +577,7 @@ fn count_pairs<const D: usize, K: Kernel<D>>(sim: &Simulation<D, K>) -> (u64, u6
         fluid_grid: &fluid_grid,
         wall_x: &sim.boundary.x,
         wall_grid: &wall_grid,
+        list: None,
     };
     (0..sim.fluid.len())
         .into_par_iter()

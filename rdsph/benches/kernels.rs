@@ -7,7 +7,7 @@
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use rdsph::kernel::{Kernel, WendlandC2};
-use rdsph::neighbours::CellGrid;
+use rdsph::neighbours::{CellGrid, NeighbourList};
 use rdsph::pairloop::{gather, Neighbourhood};
 use rdsph::scheme::gradient::{GradientSweep, Gradients};
 use rdsph::scheme::{classical, rdivu, Rate, Scheme};
@@ -78,6 +78,7 @@ fn neighbourhood<'a>(
         fluid_grid: &g.0,
         wall_x: &sim.boundary.x,
         wall_grid: &g.1,
+        list: None,
     }
 }
 
@@ -86,6 +87,47 @@ fn cell_grid(c: &mut Criterion) {
     let support = sim.kernel.support();
     c.bench_function("neighbours/cell_grid_build", |b| {
         b.iter(|| CellGrid::build(black_box(&sim.fluid.x), support))
+    });
+}
+
+/// The search alone: every pair inside the support is visited (geometry and kernel
+/// computed) and counted, nothing else. What a sweep costs beyond this is its pair physics.
+struct CountPairs;
+
+impl rdsph::pairloop::Interaction<2> for CountPairs {
+    type Acc = u32;
+    type Out = u32;
+    fn init(&self, _i: usize) -> u32 {
+        0
+    }
+    fn fluid(&self, _i: usize, _j: usize, p: &rdsph::pairloop::Pair<2>, acc: &mut u32) {
+        *acc += (p.dw != 0.0) as u32;
+    }
+    fn wall(&self, _i: usize, _w: usize, p: &rdsph::pairloop::Pair<2>, acc: &mut u32) {
+        *acc += (p.dw != 0.0) as u32;
+    }
+    fn finish(&self, _i: usize, acc: u32) -> u32 {
+        acc
+    }
+}
+
+fn list_build(c: &mut Criterion) {
+    let sim = simulation("classical");
+    let g = grids(&sim);
+    let nb = neighbourhood(&sim, &g);
+    let mut list = NeighbourList::default();
+    c.bench_function("neighbours/list_build", |b| {
+        b.iter(|| nb.list_into(black_box(&mut list)))
+    });
+}
+
+fn search_only(c: &mut Criterion) {
+    let sim = simulation("classical");
+    let g = grids(&sim);
+    let nb = neighbourhood(&sim, &g);
+    let mut out = vec![0u32; sim.fluid.len()];
+    c.bench_function("sweep/search_only", |b| {
+        b.iter(|| gather(&nb, &CountPairs, black_box(&mut out)))
     });
 }
 
@@ -163,6 +205,6 @@ fn config() -> Criterion {
 criterion_group! {
     name = kernels;
     config = config();
-    targets = cell_grid, gradient_sweep, classical_forces, rdivu_forces, steps
+    targets = cell_grid, list_build, search_only, gradient_sweep, classical_forces, rdivu_forces, steps
 }
 criterion_main!(kernels);

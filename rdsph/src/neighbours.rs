@@ -195,6 +195,166 @@ impl<const D: usize> CellGrid<D> {
 }
 
 /// Bounding box of a point set (a unit box at the origin for an empty set).
+/// The neighbours of every fluid particle inside a radius, found once per rate evaluation
+/// and then read by every sweep of that evaluation (the gradient and force sweeps of
+/// R-div(u), or the one force sweep of classical SPH).
+///
+/// Walking the cell ranges examines about 3.5 candidates for every neighbour (2-D, cells of
+/// the support `2h`), inside the pair loop. A sweep over the list does none of that: on the
+/// 2-D dam break it took the gradient sweep from 62 to 36 ms a step and the R-div(u) force
+/// sweep from 154 to 122 ms, for a build of 21 ms (80,000 particles, 1 thread;
+/// docs/performance.md).
+///
+/// Particles are grouped in blocks of `block` consecutive indices, each with its own
+/// buffers, so the parallel build writes each block independently and the buffers keep
+/// their capacity from one evaluation to the next. Within a particle's list the order is
+/// the grid's (fluid: [`CellGrid::for_each_range`]), so a sweep over the list adds its
+/// terms in exactly the order of a sweep over the grid: the results are bitwise the same.
+#[derive(Clone, Debug, Default)]
+pub struct NeighbourList {
+    block: usize,
+    blocks: Vec<ListBlock>,
+}
+
+/// Lists of one block of particles: particle `k` of the block has the fluid neighbours
+/// `index[start[2k]..start[2k+1]]` and the wall neighbours `index[start[2k+1]..start[2k+2]]`.
+#[derive(Clone, Debug, Default)]
+struct ListBlock {
+    start: Vec<u32>,
+    index: Vec<u32>,
+}
+
+impl NeighbourList {
+    /// Rebuilds the lists of the `fluid` points (gridded by `fluid_grid`) against the
+    /// fluid itself and the `wall` points (gridded by `wall_grid`): every point closer than
+    /// `radius` (at most the cell size), except the particle itself and any point at
+    /// distance zero, which no kernel gradient can act along.
+    pub fn rebuild<const D: usize>(
+        &mut self,
+        block: usize,
+        fluid: &[Vector<D>],
+        fluid_grid: &CellGrid<D>,
+        wall: &[Vector<D>],
+        wall_grid: &CellGrid<D>,
+        radius: Real,
+    ) {
+        assert!(block > 0, "block size must be positive");
+        debug_assert!(radius <= fluid_grid.cell * (1.0 + 1e-12));
+        let nblocks = fluid.len().div_ceil(block);
+        self.block = block;
+        self.blocks.resize_with(nblocks, ListBlock::default);
+        self.blocks.truncate(nblocks);
+        let r2 = radius * radius;
+        self.blocks.par_iter_mut().enumerate().for_each(|(b, lb)| {
+            lb.start.clear();
+            lb.index.clear();
+            let first = b * block;
+            let last = (first + block).min(fluid.len());
+            for x in &fluid[first..last] {
+                lb.start.push(lb.index.len() as u32);
+                within(x, fluid_grid, fluid, r2, &mut lb.index);
+                lb.start.push(lb.index.len() as u32);
+                within(x, wall_grid, wall, r2, &mut lb.index);
+            }
+            lb.start.push(lb.index.len() as u32);
+            // growth doubles the capacity; keep at most 1/4 of slack (memory per particle)
+            let n = lb.index.len();
+            if lb.index.capacity() > n + n / 4 {
+                lb.index.shrink_to(n + n / 8);
+            }
+        });
+    }
+
+    /// Block size the lists were built with.
+    pub fn block(&self) -> usize {
+        self.block
+    }
+
+    /// Number of particles listed.
+    pub fn len(&self) -> usize {
+        self.blocks
+            .iter()
+            .map(|b| b.start.len().saturating_sub(1) / 2)
+            .sum()
+    }
+
+    /// Whether no particle is listed.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Fluid and wall neighbours of particle `i`.
+    #[inline(always)]
+    pub fn of(&self, i: usize) -> (&[u32], &[u32]) {
+        let b = &self.blocks[i / self.block];
+        let k = 2 * (i % self.block);
+        let (s0, s1, s2) = (
+            b.start[k] as usize,
+            b.start[k + 1] as usize,
+            b.start[k + 2] as usize,
+        );
+        (&b.index[s0..s1], &b.index[s1..s2])
+    }
+
+    /// Total number of listed pairs (fluid-fluid, fluid-wall).
+    pub fn pairs(&self) -> (usize, usize) {
+        let mut n = (0, 0);
+        for b in &self.blocks {
+            for k in 0..b.start.len() / 2 {
+                n.0 += (b.start[2 * k + 1] - b.start[2 * k]) as usize;
+                n.1 += (b.start[2 * k + 2] - b.start[2 * k + 1]) as usize;
+            }
+        }
+        n
+    }
+
+    /// Bytes held by the lists (their capacity).
+    pub fn bytes(&self) -> usize {
+        self.blocks
+            .iter()
+            .map(|b| 4 * (b.start.capacity() + b.index.capacity()))
+            .sum()
+    }
+}
+
+/// Appends to `out` the points of `points` (gridded by `grid`) with `0 < |x - x_j|^2 < r2`,
+/// in the grid's order.
+///
+/// `x` and `r2` are copied into the loops as values: behind references, the stores to `out`
+/// could alias them and they would be reloaded for every candidate. The accept/reject test
+/// stays a branch: neighbouring particles see nearly the same candidates, so it predicts
+/// well, and a branch-free version (write every index, advance the fill count by the test)
+/// measured three times slower.
+#[inline(always)]
+fn within<const D: usize>(
+    x: &Vector<D>,
+    grid: &CellGrid<D>,
+    points: &[Vector<D>],
+    r2: Real,
+    out: &mut Vec<u32>,
+) {
+    let x = *x;
+    let near = move |p: &Vector<D>| {
+        let d2 = (x - *p).norm2();
+        d2 < r2 && d2 != 0.0
+    };
+    grid.for_each_range(&x, |first, last| {
+        if grid.sorted {
+            for (k, p) in points[first..last].iter().enumerate() {
+                if near(p) {
+                    out.push((first + k) as u32);
+                }
+            }
+        } else {
+            for &j in &grid.order[first..last] {
+                if near(&points[j as usize]) {
+                    out.push(j);
+                }
+            }
+        }
+    });
+}
+
 fn bounds<const D: usize>(points: &[Vector<D>]) -> (Vector<D>, Vector<D>) {
     if points.is_empty() {
         return (Vector::zero(), Vector::splat(1.0));
@@ -313,5 +473,84 @@ mod tests {
             .map(|&k| g.cell_index(&pts[k as usize]))
             .collect();
         assert!(cells.windows(2).all(|w| w[0] <= w[1]));
+    }
+
+    /// Points of `pts` near `x` as the grid finds them, in its order, without `x` itself.
+    fn expected<const D: usize>(
+        g: &CellGrid<D>,
+        pts: &[Vector<D>],
+        x: &Vector<D>,
+        r: Real,
+    ) -> Vec<u32> {
+        g.neighbours_of(pts, x, r)
+            .into_iter()
+            .filter(|&j| (*x - pts[j]).norm2() != 0.0)
+            .map(|j| j as u32)
+            .collect()
+    }
+
+    /// The lists hold exactly the neighbours the grid walk finds, in its order, for
+    /// unsorted and sorted fluid, a separate wall set, and blocks that do not divide the
+    /// particle count; rebuilding into used buffers gives the same lists.
+    fn check_lists<const D: usize>(fluid: &[Vector<D>], wall: &[Vector<D>], r: Real) {
+        let g = CellGrid::build(fluid, r);
+        let sorted: Vec<Vector<D>> = g.order().iter().map(|&k| fluid[k as usize]).collect();
+        let gs = CellGrid::build(&sorted, r);
+        assert!(gs.is_sorted() && !g.is_sorted(), "both walks are exercised");
+        let gw = CellGrid::build(wall, r);
+        let mut list = NeighbourList::default();
+        for (pts, grid) in [(fluid, &g), (&sorted[..], &gs)] {
+            for block in [7, 512] {
+                list.rebuild(block, pts, grid, wall, &gw, r);
+                assert_eq!(list.len(), pts.len());
+                let (mut nf, mut nw) = (0, 0);
+                for (i, x) in pts.iter().enumerate() {
+                    let (f, w) = list.of(i);
+                    assert_eq!(f, &expected(grid, pts, x, r)[..], "fluid list of {i}");
+                    assert_eq!(w, &expected(&gw, wall, x, r)[..], "wall list of {i}");
+                    nf += f.len();
+                    nw += w.len();
+                }
+                assert_eq!(list.pairs(), (nf, nw));
+                assert!(nf > 4 * pts.len() && nw > 0, "real neighbours: {nf} {nw}");
+            }
+        }
+        // the shrink policy keeps at most a quarter of slack in the index buffers (the
+        // starts, 2 per particle, may have doubled)
+        let (nf, nw) = list.pairs();
+        let blocks = fluid.len().div_ceil(512);
+        let bound = 4 * ((nf + nw) * 5 / 4 + 4 * fluid.len() + 16 * blocks);
+        assert!(list.bytes() <= bound, "{} > {bound}", list.bytes());
+    }
+
+    #[test]
+    fn neighbour_lists_match_the_grid_walk_2d_3d() {
+        let mut rng = Rng::new(11);
+        let f2: Vec<Vector<2>> = (0..1200)
+            .map(|_| Vector([rng.uniform(), rng.uniform() * 0.6]))
+            .collect();
+        let w2: Vec<Vector<2>> = (0..100)
+            .map(|k| Vector([k as Real * 0.01, -0.01]))
+            .collect();
+        check_lists(&f2, &w2, 0.05);
+        let f3: Vec<Vector<3>> = (0..1500)
+            .map(|_| Vector([rng.uniform(), rng.uniform() * 0.5, rng.uniform() * 0.5]))
+            .collect();
+        let w3: Vec<Vector<3>> = (0..400)
+            .map(|k| Vector([(k % 20) as Real * 0.05, (k / 20) as Real * 0.025, -0.02]))
+            .collect();
+        check_lists(&f3, &w3, 0.12);
+    }
+
+    #[test]
+    fn coincident_points_are_not_listed() {
+        let pts = vec![Vector([0.0, 0.0]), Vector([0.0, 0.0]), Vector([0.03, 0.0])];
+        let g = CellGrid::build(&pts, 0.1);
+        let none: Vec<Vector<2>> = vec![];
+        let gw = CellGrid::build(&none, 0.1);
+        let mut list = NeighbourList::default();
+        list.rebuild(512, &pts, &g, &none, &gw, 0.1);
+        assert_eq!(list.of(0), (&[2u32][..], &[][..]));
+        assert_eq!(list.of(2).0.len(), 2);
     }
 }

@@ -9,7 +9,7 @@
 
 use crate::kernel::Kernel;
 use crate::math::{Real, Vector};
-use crate::neighbours::CellGrid;
+use crate::neighbours::{CellGrid, NeighbourList};
 use rayon::prelude::*;
 
 /// Pair geometry, computed once per pair by the driver.
@@ -63,29 +63,40 @@ pub struct Neighbourhood<'a, const D: usize, K: Kernel<D>> {
     pub wall_x: &'a [Vector<D>],
     /// Grid over `wall_x`.
     pub wall_grid: &'a CellGrid<D>,
+    /// The neighbour lists of these positions ([`Neighbourhood::list_into`]), if built:
+    /// the sweeps then read them instead of searching the grids. The lists must be those
+    /// of exactly these points.
+    pub list: Option<&'a NeighbourList>,
 }
 
-/// Fluid particles handled per rayon task; keeps scheduling overhead small.
-const CHUNK: usize = 512;
+/// Fluid particles handled per rayon task; keeps scheduling overhead small. Also the block
+/// size of the neighbour lists.
+pub const CHUNK: usize = 512;
 
 impl<const D: usize, K: Kernel<D>> Neighbourhood<'_, D, K> {
     /// Geometry of the pair `(x_i, x_j)`, or `None` outside the support or at `r = 0`.
     #[inline(always)]
     fn pair(&self, xi: &Vector<D>, xj: &Vector<D>, support2: Real) -> Option<Pair<D>> {
-        let xij = *xi - *xj;
-        let r2 = xij.norm2();
+        let r2 = (*xi - *xj).norm2();
         if r2 >= support2 || r2 == 0.0 {
             return None;
         }
-        let r = r2.sqrt();
+        Some(self.geometry(xi, xj))
+    }
+
+    /// Geometry of a pair inside the support with `r > 0`.
+    #[inline(always)]
+    fn geometry(&self, xi: &Vector<D>, xj: &Vector<D>) -> Pair<D> {
+        let xij = *xi - *xj;
+        let r = xij.norm2().sqrt();
         let (w, dw) = self.kernel.w_and_dw_over_r(r);
-        Some(Pair {
+        Pair {
             xij,
             r,
             w,
             dw,
             grad: xij * dw,
-        })
+        }
     }
 
     /// Calls `f(j, pair)` for every point `j` of `points` (gridded by `grid`) with
@@ -120,18 +131,47 @@ impl<const D: usize, K: Kernel<D>> Neighbourhood<'_, D, K> {
     }
 
     /// Runs `inter` for fluid particle `i` over all its neighbours (`j != i`: the pair at
-    /// `r = 0` is skipped).
+    /// `r = 0` is skipped), from the lists if there are any, else from the grids. Both
+    /// visit the same pairs in the same order.
     #[inline]
     pub fn one<I: Interaction<D>>(&self, i: usize, inter: &I) -> I::Out {
         let xi = &self.fluid_x[i];
         let mut acc = inter.init(i);
-        self.visit(xi, self.fluid_grid, self.fluid_x, |j, p| {
-            inter.fluid(i, j, p, &mut acc)
-        });
-        self.visit(xi, self.wall_grid, self.wall_x, |w, p| {
-            inter.wall(i, w, p, &mut acc)
-        });
+        match self.list {
+            Some(list) => {
+                let (fluid, wall) = list.of(i);
+                for &j in fluid {
+                    let j = j as usize;
+                    inter.fluid(i, j, &self.geometry(xi, &self.fluid_x[j]), &mut acc);
+                }
+                for &w in wall {
+                    let w = w as usize;
+                    inter.wall(i, w, &self.geometry(xi, &self.wall_x[w]), &mut acc);
+                }
+            }
+            None => {
+                self.visit(xi, self.fluid_grid, self.fluid_x, |j, p| {
+                    inter.fluid(i, j, p, &mut acc)
+                });
+                self.visit(xi, self.wall_grid, self.wall_x, |w, p| {
+                    inter.wall(i, w, p, &mut acc)
+                });
+            }
+        }
         inter.finish(i, acc)
+    }
+
+    /// Builds into `list` the neighbour lists of these positions (capacity is kept from
+    /// one call to the next). A `Neighbourhood` with `list: Some(list)` then sweeps them.
+    pub fn list_into(&self, list: &mut NeighbourList) {
+        list.rebuild(
+            CHUNK,
+            self.fluid_x,
+            self.fluid_grid,
+            self.wall_x,
+            self.wall_grid,
+            self.kernel.support(),
+        );
     }
 }
 
@@ -215,4 +255,77 @@ pub fn for_each_fluid_near<const D: usize, K: Kernel<D>>(
             f(j, nb.kernel.w(r2.sqrt()));
         }
     });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kernel::WendlandC2;
+
+    /// A sum that depends on the order of its terms, so that a different visiting order
+    /// shows in the bits.
+    struct OrderedSum;
+
+    impl Interaction<2> for OrderedSum {
+        type Acc = Real;
+        type Out = Real;
+        fn init(&self, i: usize) -> Real {
+            i as Real
+        }
+        fn fluid(&self, _i: usize, j: usize, p: &Pair<2>, acc: &mut Real) {
+            *acc = *acc * 0.999 + p.w * (j as Real + 0.5) + p.grad[0];
+        }
+        fn wall(&self, _i: usize, w: usize, p: &Pair<2>, acc: &mut Real) {
+            *acc = *acc * 0.998 - p.w * (w as Real + 0.25) + p.grad[1];
+        }
+        fn finish(&self, _i: usize, acc: Real) -> Real {
+            acc
+        }
+    }
+
+    /// A sweep over the neighbour lists gives bitwise the sweep over the grids, for fluid
+    /// in cell order (the runs) and not.
+    #[test]
+    fn list_sweep_is_bitwise_the_grid_sweep() {
+        let kernel = WendlandC2::<2>::new(0.013);
+        let mut fluid: Vec<Vector<2>> = (0..3000)
+            .map(|k| {
+                let (a, b) = ((k % 60) as Real, (k / 60) as Real);
+                Vector([
+                    a * 0.01 + 1e-3 * (b * 0.7).sin(),
+                    b * 0.01 + 1e-3 * (a * 1.3).cos(),
+                ])
+            })
+            .collect();
+        let wall: Vec<Vector<2>> = (0..80)
+            .map(|k| Vector([k as Real * 0.008, -0.004]))
+            .collect();
+        let wall_grid = CellGrid::build(&wall, kernel.support());
+        for sorted in [false, true] {
+            let mut grid = CellGrid::build(&fluid, kernel.support());
+            if sorted {
+                fluid = grid.order().iter().map(|&k| fluid[k as usize]).collect();
+                grid = grid.into_sorted();
+            }
+            assert_eq!(grid.is_sorted(), sorted);
+            let mut nb = Neighbourhood {
+                kernel,
+                fluid_x: &fluid,
+                fluid_grid: &grid,
+                wall_x: &wall,
+                wall_grid: &wall_grid,
+                list: None,
+            };
+            let from_grid = gather_vec(&nb, &OrderedSum);
+            let mut list = NeighbourList::default();
+            nb.list_into(&mut list);
+            nb.list = Some(&list);
+            let from_list = gather_vec(&nb, &OrderedSum);
+            assert!(from_grid
+                .iter()
+                .zip(&from_list)
+                .all(|(a, b)| a.to_bits() == b.to_bits()));
+            assert!(from_grid.iter().any(|&s| s != 0.0));
+        }
+    }
 }

@@ -15,7 +15,7 @@ use crate::io::vtk::{Snapshot, Values};
 use crate::io::{OutputDir, OutputError, Summary};
 use crate::kernel::{CubicSpline, Kernel, KernelKind, WendlandC2};
 use crate::math::{Real, Vector};
-use crate::neighbours::CellGrid;
+use crate::neighbours::{CellGrid, NeighbourList};
 use crate::open::OpenBoundaries;
 use crate::pairloop::{for_each_fluid_near, gather_vec, Neighbourhood};
 use crate::particles::{permute, Boundary, Fluid};
@@ -206,6 +206,9 @@ pub struct Simulation<const D: usize, K: Kernel<D>> {
     half: HalfStep<D>,
     fluid_grid: CellGrid<D>,
     wall_grid: CellGrid<D>,
+    /// Neighbour lists of the last rate evaluation, read by its sweeps only (they go stale
+    /// when the particles move, so [`Simulation::neighbourhood`] does not use them).
+    list: NeighbourList,
     /// Simulated time (s).
     pub time: Real,
     /// Steps taken.
@@ -289,6 +292,7 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
             half: HalfStep::default(),
             fluid_grid,
             wall_grid,
+            list: NeighbourList::default(),
             time: 0.0,
             steps: 0,
             dt: 0.0,
@@ -312,6 +316,8 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
         Ok(sim)
     }
 
+    /// The grids of the current positions, for sweeps and queries outside the rate
+    /// evaluation (they search the grids).
     fn neighbourhood(&self) -> Neighbourhood<'_, D, K> {
         Neighbourhood {
             kernel: self.kernel,
@@ -319,6 +325,7 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
             fluid_grid: &self.fluid_grid,
             wall_x: &self.boundary.x,
             wall_grid: &self.wall_grid,
+            list: None,
         }
     }
 
@@ -355,11 +362,17 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
         if self.walls.iter().any(|w| w.moving) || !self.bodies.is_empty() {
             self.wall_grid = CellGrid::build(&self.boundary.x, self.kernel.support());
         }
+        let mut list = std::mem::take(&mut self.list);
+        self.neighbourhood().list_into(&mut list);
+        self.list = list;
         self.clock.neighbours += t.elapsed().as_secs_f64();
         let mut rates = std::mem::take(&mut self.rates);
         let mut work = std::mem::take(&mut self.work);
         rates.resize(self.fluid.len(), Rate::default());
-        let nb = self.neighbourhood();
+        let nb = Neighbourhood {
+            list: Some(&self.list),
+            ..self.neighbourhood()
+        };
         self.scheme.rates(
             &nb,
             &self.fluid,
