@@ -194,7 +194,6 @@ impl<const D: usize> CellGrid<D> {
     }
 }
 
-/// Bounding box of a point set (a unit box at the origin for an empty set).
 /// The neighbours of every fluid particle inside a radius, found once per rate evaluation
 /// and then read by every sweep of that evaluation (the gradient and force sweeps of
 /// R-div(u), or the one force sweep of classical SPH).
@@ -355,6 +354,7 @@ fn within<const D: usize>(
     });
 }
 
+/// Bounding box of a point set (a unit box at the origin for an empty set).
 fn bounds<const D: usize>(points: &[Vector<D>]) -> (Vector<D>, Vector<D>) {
     if points.is_empty() {
         return (Vector::zero(), Vector::splat(1.0));

@@ -146,7 +146,7 @@ pub struct Diagnostics {
 /// Where the wall-clock time of a run went (s), for `rdsph bench` and `summary.json`.
 #[derive(Clone, Copy, Debug, Default, serde::Serialize, serde::Deserialize, PartialEq)]
 pub struct Timings {
-    /// Cell-grid builds and memory reordering.
+    /// Cell-grid builds, memory reordering and the neighbour lists.
     pub neighbours: f64,
     /// Gradient sweeps (MUSCL).
     pub gradients: f64,
