@@ -199,35 +199,52 @@ impl<const D: usize> CellGrid<D> {
 /// R-div(u), or the one force sweep of classical SPH).
 ///
 /// Walking the cell ranges examines about 3.5 candidates for every neighbour (2-D, cells of
-/// the support `2h`), inside the pair loop. A sweep over the list does none of that: on the
-/// 2-D dam break it took the gradient sweep from 62 to 36 ms a step and the R-div(u) force
-/// sweep from 154 to 122 ms, for a build of 21 ms (80,000 particles, 1 thread;
-/// docs/performance.md).
+/// the support `2h`), inside the pair loop. A sweep over the list does none of that
+/// (docs/performance.md has the measurements).
+///
+/// Fluid neighbours are stored as bit masks over the candidates of the grid walk: bit `k`
+/// of the masks of particle `i` says whether the `k`-th candidate of its row ranges
+/// ([`CellGrid::for_each_range`], each range padded to whole 64-bit words) is inside the
+/// radius. That is 3 words (24 bytes) per particle in 2-D instead of 4 bytes for each of
+/// about 20 neighbours, and a sweep recovers the indices in the grid walk's own order, so
+/// its sums are bitwise those of a sweep over the grid. Wall neighbours, a few particles
+/// near the walls, are stored as indices.
 ///
 /// Particles are grouped in blocks of `block` consecutive indices, each with its own
 /// buffers, so the parallel build writes each block independently and the buffers keep
-/// their capacity from one evaluation to the next. Within a particle's list the order is
-/// the grid's (fluid: [`CellGrid::for_each_range`]), so a sweep over the list adds its
-/// terms in exactly the order of a sweep over the grid: the results are bitwise the same.
+/// their capacity from one evaluation to the next.
 #[derive(Clone, Debug, Default)]
 pub struct NeighbourList {
     block: usize,
     blocks: Vec<ListBlock>,
 }
 
-/// Lists of one block of particles: particle `k` of the block has the fluid neighbours
-/// `index[start[2k]..start[2k+1]]` and the wall neighbours `index[start[2k+1]..start[2k+2]]`.
+/// Lists of one block of particles: particle `k` of the block has the fluid masks
+/// `words[mask_start[k]..mask_start[k+1]]` and the wall neighbours
+/// `walls[wall_start[k]..wall_start[k+1]]`.
 #[derive(Clone, Debug, Default)]
 struct ListBlock {
-    start: Vec<u32>,
-    index: Vec<u32>,
+    mask_start: Vec<u32>,
+    words: Vec<u64>,
+    wall_start: Vec<u32>,
+    walls: Vec<u32>,
+}
+
+/// Drops the growth slack of a reused buffer beyond a quarter of its length (the
+/// capacity doubles as it grows): memory per particle.
+fn trim<T>(v: &mut Vec<T>) {
+    let n = v.len();
+    if v.capacity() > n + n / 4 {
+        v.shrink_to(n + n / 8);
+    }
 }
 
 impl NeighbourList {
     /// Rebuilds the lists of the `fluid` points (gridded by `fluid_grid`) against the
     /// fluid itself and the `wall` points (gridded by `wall_grid`): every point closer than
     /// `radius` (at most the cell size), except the particle itself and any point at
-    /// distance zero, which no kernel gradient can act along.
+    /// distance zero, which no kernel gradient can act along. Sweeps must read the fluid
+    /// masks with the same `fluid_grid`.
     pub fn rebuild<const D: usize>(
         &mut self,
         block: usize,
@@ -245,22 +262,22 @@ impl NeighbourList {
         self.blocks.truncate(nblocks);
         let r2 = radius * radius;
         self.blocks.par_iter_mut().enumerate().for_each(|(b, lb)| {
-            lb.start.clear();
-            lb.index.clear();
+            lb.mask_start.clear();
+            lb.words.clear();
+            lb.wall_start.clear();
+            lb.walls.clear();
             let first = b * block;
             let last = (first + block).min(fluid.len());
             for x in &fluid[first..last] {
-                lb.start.push(lb.index.len() as u32);
-                within(x, fluid_grid, fluid, r2, &mut lb.index);
-                lb.start.push(lb.index.len() as u32);
-                within(x, wall_grid, wall, r2, &mut lb.index);
+                lb.mask_start.push(lb.words.len() as u32);
+                masks(x, fluid_grid, fluid, r2, &mut lb.words);
+                lb.wall_start.push(lb.walls.len() as u32);
+                within(x, wall_grid, wall, r2, &mut lb.walls);
             }
-            lb.start.push(lb.index.len() as u32);
-            // growth doubles the capacity; keep at most 1/4 of slack (memory per particle)
-            let n = lb.index.len();
-            if lb.index.capacity() > n + n / 4 {
-                lb.index.shrink_to(n + n / 8);
-            }
+            lb.mask_start.push(lb.words.len() as u32);
+            lb.wall_start.push(lb.walls.len() as u32);
+            trim(&mut lb.words);
+            trim(&mut lb.walls);
         });
     }
 
@@ -273,7 +290,7 @@ impl NeighbourList {
     pub fn len(&self) -> usize {
         self.blocks
             .iter()
-            .map(|b| b.start.len().saturating_sub(1) / 2)
+            .map(|b| b.mask_start.len().saturating_sub(1))
             .sum()
     }
 
@@ -282,38 +299,98 @@ impl NeighbourList {
         self.len() == 0
     }
 
-    /// Fluid and wall neighbours of particle `i`.
+    /// Calls `f(j)` for every fluid neighbour `j` of particle `i` (at `x`, gridded by
+    /// `grid`, the grid the lists were built with), in the grid walk's order.
     #[inline(always)]
-    pub fn of(&self, i: usize) -> (&[u32], &[u32]) {
+    pub fn for_each_fluid<const D: usize>(
+        &self,
+        i: usize,
+        x: &Vector<D>,
+        grid: &CellGrid<D>,
+        mut f: impl FnMut(usize),
+    ) {
         let b = &self.blocks[i / self.block];
-        let k = 2 * (i % self.block);
-        let (s0, s1, s2) = (
-            b.start[k] as usize,
-            b.start[k + 1] as usize,
-            b.start[k + 2] as usize,
-        );
-        (&b.index[s0..s1], &b.index[s1..s2])
+        let k = i % self.block;
+        let words = &b.words[b.mask_start[k] as usize..b.mask_start[k + 1] as usize];
+        let mut w = 0;
+        grid.for_each_range(x, |first, last| {
+            for base in (first..last).step_by(64) {
+                let mut m = words[w];
+                w += 1;
+                while m != 0 {
+                    let idx = base + m.trailing_zeros() as usize;
+                    m &= m - 1;
+                    f(if grid.sorted {
+                        idx
+                    } else {
+                        grid.order[idx] as usize
+                    });
+                }
+            }
+        });
+        debug_assert_eq!(w, words.len(), "lists built with another grid");
+    }
+
+    /// Wall neighbours of particle `i`, in the wall grid's order.
+    #[inline(always)]
+    pub fn walls(&self, i: usize) -> &[u32] {
+        let b = &self.blocks[i / self.block];
+        let k = i % self.block;
+        &b.walls[b.wall_start[k] as usize..b.wall_start[k + 1] as usize]
     }
 
     /// Total number of listed pairs (fluid-fluid, fluid-wall).
     pub fn pairs(&self) -> (usize, usize) {
-        let mut n = (0, 0);
-        for b in &self.blocks {
-            for k in 0..b.start.len() / 2 {
-                n.0 += (b.start[2 * k + 1] - b.start[2 * k]) as usize;
-                n.1 += (b.start[2 * k + 2] - b.start[2 * k + 1]) as usize;
-            }
-        }
-        n
+        self.blocks.iter().fold((0, 0), |n, b| {
+            let fluid: u32 = b.words.iter().map(|m| m.count_ones()).sum();
+            (n.0 + fluid as usize, n.1 + b.walls.len())
+        })
     }
 
     /// Bytes held by the lists (their capacity).
     pub fn bytes(&self) -> usize {
         self.blocks
             .iter()
-            .map(|b| 4 * (b.start.capacity() + b.index.capacity()))
+            .map(|b| {
+                4 * (b.mask_start.capacity() + b.wall_start.capacity() + b.walls.capacity())
+                    + 8 * b.words.capacity()
+            })
             .sum()
     }
+}
+
+/// Appends to `out` the masks of the candidates around `x` (one bit per candidate of each
+/// row range, ranges padded to whole words) that are closer than `sqrt(r2)` and not at
+/// distance zero. `x` and `r2` are copied in as values so that they stay in registers.
+#[inline(always)]
+fn masks<const D: usize>(
+    x: &Vector<D>,
+    grid: &CellGrid<D>,
+    points: &[Vector<D>],
+    r2: Real,
+    out: &mut Vec<u64>,
+) {
+    let x = *x;
+    let near = move |p: &Vector<D>| {
+        let d2 = (x - *p).norm2();
+        d2 < r2 && d2 != 0.0
+    };
+    grid.for_each_range(&x, |first, last| {
+        for base in (first..last).step_by(64) {
+            let end = (base + 64).min(last);
+            let mut m = 0u64;
+            if grid.sorted {
+                for (k, p) in points[base..end].iter().enumerate() {
+                    m |= (near(p) as u64) << k;
+                }
+            } else {
+                for (k, &j) in grid.order[base..end].iter().enumerate() {
+                    m |= (near(&points[j as usize]) as u64) << k;
+                }
+            }
+            out.push(m);
+        }
+    });
 }
 
 /// Appends to `out` the points of `points` (gridded by `grid`) with `0 < |x - x_j|^2 < r2`,
@@ -505,8 +582,10 @@ mod tests {
                 assert_eq!(list.len(), pts.len());
                 let (mut nf, mut nw) = (0, 0);
                 for (i, x) in pts.iter().enumerate() {
-                    let (f, w) = list.of(i);
-                    assert_eq!(f, &expected(grid, pts, x, r)[..], "fluid list of {i}");
+                    let mut f = Vec::new();
+                    list.for_each_fluid(i, x, grid, |j| f.push(j as u32));
+                    let w = list.walls(i);
+                    assert_eq!(f, expected(grid, pts, x, r), "fluid list of {i}");
                     assert_eq!(w, &expected(&gw, wall, x, r)[..], "wall list of {i}");
                     nf += f.len();
                     nw += w.len();
@@ -515,11 +594,19 @@ mod tests {
                 assert!(nf > 4 * pts.len() && nw > 0, "real neighbours: {nf} {nw}");
             }
         }
-        // the shrink policy keeps at most a quarter of slack in the index buffers (the
-        // starts, 2 per particle, may have doubled)
-        let (nf, nw) = list.pairs();
+        // the trimmed buffers keep at most a quarter of slack; the starts (2 per
+        // particle) may have doubled
+        let words: usize = fluid
+            .iter()
+            .map(|x| {
+                let mut n = 0;
+                gs.for_each_range(x, |a, b| n += (b - a).div_ceil(64));
+                n
+            })
+            .sum();
+        let (_, nw) = list.pairs();
         let blocks = fluid.len().div_ceil(512);
-        let bound = 4 * ((nf + nw) * 5 / 4 + 4 * fluid.len() + 16 * blocks);
+        let bound = 8 * words * 5 / 4 + 4 * (nw * 5 / 4 + 4 * fluid.len() + 16 * blocks);
         assert!(list.bytes() <= bound, "{} > {bound}", list.bytes());
     }
 
@@ -550,7 +637,13 @@ mod tests {
         let gw = CellGrid::build(&none, 0.1);
         let mut list = NeighbourList::default();
         list.rebuild(512, &pts, &g, &none, &gw, 0.1);
-        assert_eq!(list.of(0), (&[2u32][..], &[][..]));
-        assert_eq!(list.of(2).0.len(), 2);
+        let of = |i: usize| {
+            let mut f = Vec::new();
+            list.for_each_fluid(i, &pts[i], &g, |j| f.push(j));
+            f
+        };
+        assert_eq!(of(0), vec![2]);
+        assert_eq!(of(2).len(), 2);
+        assert!(list.walls(0).is_empty());
     }
 }

@@ -139,12 +139,10 @@ impl<const D: usize, K: Kernel<D>> Neighbourhood<'_, D, K> {
         let mut acc = inter.init(i);
         match self.list {
             Some(list) => {
-                let (fluid, wall) = list.of(i);
-                for &j in fluid {
-                    let j = j as usize;
-                    inter.fluid(i, j, &self.geometry(xi, &self.fluid_x[j]), &mut acc);
-                }
-                for &w in wall {
+                list.for_each_fluid(i, xi, self.fluid_grid, |j| {
+                    inter.fluid(i, j, &self.geometry(xi, &self.fluid_x[j]), &mut acc)
+                });
+                for &w in list.walls(i) {
                     let w = w as usize;
                     inter.wall(i, w, &self.geometry(xi, &self.wall_x[w]), &mut acc);
                 }
