@@ -1,6 +1,7 @@
 //! Criterion benches of the hot kernels on a 20,000-particle 2-D dam break: the cell-grid
-//! build, one gradient sweep, one force sweep (classical and R-div(u)) and one full
-//! `Simulation::step` (classical and R-div(u)). Public APIs only.
+//! build, the neighbour-list build, the grid walk alone, one gradient sweep, one force sweep
+//! (classical and R-div(u)) over the lists and one full `Simulation::step` (classical and
+//! R-div(u)). Public APIs only.
 //!
 //! `cargo bench -p rdsph --bench kernels` (a few minutes on 2 cores); criterion's reports go
 //! to `target/criterion/`. See `docs/performance.md`.
@@ -59,26 +60,36 @@ fn simulation(scheme: &str) -> Sim {
     sim
 }
 
-/// Fluid and wall grids over the current positions.
-fn grids(sim: &Sim) -> (CellGrid<2>, CellGrid<2>) {
-    let s = sim.kernel.support();
-    (
-        CellGrid::build(&sim.fluid.x, s),
-        CellGrid::build(&sim.boundary.x, s),
-    )
+/// Fluid and wall grids over the current positions, and the neighbour lists built from
+/// them (the sweeps read the lists, as in a run).
+struct Search {
+    fluid: CellGrid<2>,
+    wall: CellGrid<2>,
+    list: NeighbourList,
 }
 
-fn neighbourhood<'a>(
-    sim: &'a Sim,
-    g: &'a (CellGrid<2>, CellGrid<2>),
-) -> Neighbourhood<'a, 2, WendlandC2<2>> {
+fn grids(sim: &Sim) -> Search {
+    let s = sim.kernel.support();
+    let mut g = Search {
+        fluid: CellGrid::build(&sim.fluid.x, s),
+        wall: CellGrid::build(&sim.boundary.x, s),
+        list: NeighbourList::default(),
+    };
+    let mut list = NeighbourList::default();
+    neighbourhood(sim, &g).list_into(&mut list);
+    g.list = list;
+    g
+}
+
+/// The neighbourhood of `g`, reading its lists once they are built.
+fn neighbourhood<'a>(sim: &'a Sim, g: &'a Search) -> Neighbourhood<'a, 2, WendlandC2<2>> {
     Neighbourhood {
         kernel: sim.kernel,
         fluid_x: &sim.fluid.x,
-        fluid_grid: &g.0,
+        fluid_grid: &g.fluid,
         wall_x: &sim.boundary.x,
-        wall_grid: &g.1,
-        list: None,
+        wall_grid: &g.wall,
+        list: (!g.list.is_empty()).then_some(&g.list),
     }
 }
 
@@ -90,8 +101,8 @@ fn cell_grid(c: &mut Criterion) {
     });
 }
 
-/// The search alone: every pair inside the support is visited (geometry and kernel
-/// computed) and counted, nothing else. What a sweep costs beyond this is its pair physics.
+/// The grid walk alone, without lists: every pair inside the support is found (geometry
+/// and kernel computed) and counted, nothing else.
 struct CountPairs;
 
 impl rdsph::pairloop::Interaction<2> for CountPairs {
@@ -114,7 +125,10 @@ impl rdsph::pairloop::Interaction<2> for CountPairs {
 fn list_build(c: &mut Criterion) {
     let sim = simulation("classical");
     let g = grids(&sim);
-    let nb = neighbourhood(&sim, &g);
+    let nb = Neighbourhood {
+        list: None,
+        ..neighbourhood(&sim, &g)
+    };
     let mut list = NeighbourList::default();
     c.bench_function("neighbours/list_build", |b| {
         b.iter(|| nb.list_into(black_box(&mut list)))
@@ -124,7 +138,10 @@ fn list_build(c: &mut Criterion) {
 fn search_only(c: &mut Criterion) {
     let sim = simulation("classical");
     let g = grids(&sim);
-    let nb = neighbourhood(&sim, &g);
+    let nb = Neighbourhood {
+        list: None,
+        ..neighbourhood(&sim, &g)
+    };
     let mut out = vec![0u32; sim.fluid.len()];
     c.bench_function("sweep/search_only", |b| {
         b.iter(|| gather(&nb, &CountPairs, black_box(&mut out)))
