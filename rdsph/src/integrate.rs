@@ -28,57 +28,72 @@ pub struct HalfStep<const D: usize> {
     pub v: Vec<Vector<D>>,
     /// `rho^(n+1/2)`.
     pub rho: Vec<Real>,
-    /// `psi^(n+1/2)`.
+    /// `psi^(n+1/2)`; empty when the scheme does not evolve `psi` (8 bytes per particle
+    /// saved, and `psi` stays exactly as it was).
     pub psi: Vec<Real>,
 }
 
 /// First kick and drift: stores the half-step state in `half`, moves the particles, and
 /// leaves the predicted state `q^(n+1/2) + dt/2 R^n` in `fluid` for the rate evaluation.
+/// `psi` is advanced only when `evolve_psi`.
 pub fn kick_drift<const D: usize>(
     fluid: &mut Fluid<D>,
     rates: &[Rate<D>],
     half: &mut HalfStep<D>,
     dt: Real,
+    evolve_psi: bool,
 ) {
     let n = fluid.len();
     half.v.resize(n, Vector::zero());
     half.rho.resize(n, 0.0);
-    half.psi.resize(n, 0.0);
     let h = 0.5 * dt;
-    (
-        &mut fluid.x[..],
-        &mut fluid.v[..],
-        &mut fluid.rho[..],
-        &mut fluid.psi[..],
-    )
+    (&mut fluid.x[..], &mut fluid.v[..], &mut fluid.rho[..])
         .into_par_iter()
-        .zip((&mut half.v[..], &mut half.rho[..], &mut half.psi[..]))
+        .zip((&mut half.v[..], &mut half.rho[..]))
         .zip(rates)
         .with_min_len(1024)
-        .for_each(|(((x, v, rho, psi), (hv, hrho, hpsi)), r)| {
+        .for_each(|(((x, v, rho), (hv, hrho)), r)| {
             *hv = *v + r.acc * h;
             *hrho = *rho + r.drho * h;
-            *hpsi = *psi + r.dpsi * h;
             *x += *hv * dt;
             *v = *hv + r.acc * h;
             *rho = *hrho + r.drho * h;
-            *psi = *hpsi + r.dpsi * h;
         });
+    if evolve_psi {
+        half.psi.resize(n, 0.0);
+        (&mut fluid.psi[..], &mut half.psi[..])
+            .into_par_iter()
+            .zip(rates)
+            .with_min_len(1024)
+            .for_each(|((psi, hpsi), r)| {
+                *hpsi = *psi + r.dpsi * h;
+                *psi = *hpsi + r.dpsi * h;
+            });
+    } else {
+        half.psi = Vec::new();
+    }
 }
 
-/// Second kick: `q^(n+1) = q^(n+1/2) + dt/2 R^(n+1)`.
+/// Second kick: `q^(n+1) = q^(n+1/2) + dt/2 R^(n+1)` (`psi` only when `half` holds it,
+/// that is when [`kick_drift`] advanced it).
 pub fn kick<const D: usize>(fluid: &mut Fluid<D>, rates: &[Rate<D>], half: &HalfStep<D>, dt: Real) {
     let h = 0.5 * dt;
-    (&mut fluid.v[..], &mut fluid.rho[..], &mut fluid.psi[..])
+    (&mut fluid.v[..], &mut fluid.rho[..])
         .into_par_iter()
-        .zip((&half.v[..], &half.rho[..], &half.psi[..]))
+        .zip((&half.v[..], &half.rho[..]))
         .zip(rates)
         .with_min_len(1024)
-        .for_each(|(((v, rho, psi), (hv, hrho, hpsi)), r)| {
+        .for_each(|(((v, rho), (hv, hrho)), r)| {
             *v = *hv + r.acc * h;
             *rho = *hrho + r.drho * h;
-            *psi = *hpsi + r.dpsi * h;
         });
+    if half.psi.len() == fluid.len() {
+        (&mut fluid.psi[..], &half.psi[..])
+            .into_par_iter()
+            .zip(rates)
+            .with_min_len(1024)
+            .for_each(|((psi, hpsi), r)| *psi = *hpsi + r.dpsi * h);
+    }
 }
 
 /// Inputs of the time-step bound.
@@ -132,7 +147,7 @@ mod tests {
             let mut half = HalfStep::default();
             let mut emax: Real = 0.0;
             for _ in 0..steps {
-                kick_drift(&mut f, &r, &mut half, dt);
+                kick_drift(&mut f, &r, &mut half, dt, false);
                 r[0] = acc(f.x[0][0]);
                 kick(&mut f, &r, &half, dt);
                 let e = 0.5 * (f.x[0][0].powi(2) + f.v[0][0].powi(2));

@@ -12,9 +12,6 @@
 use crate::math::{Real, Vector};
 use rayon::prelude::*;
 
-/// Above this many points the cell indices are computed in parallel.
-const PARALLEL_MIN: usize = 20_000;
-
 /// A cell-linked list over one set of points.
 #[derive(Clone, Debug)]
 pub struct CellGrid<const D: usize> {
@@ -34,61 +31,65 @@ pub struct CellGrid<const D: usize> {
 impl<const D: usize> CellGrid<D> {
     /// Builds the grid over `points` with cell size `cell` (the kernel support).
     pub fn build(points: &[Vector<D>], cell: Real) -> Self {
-        assert!(cell > 0.0, "cell size must be positive");
-        let (lo, hi) = bounds(points);
-        // one empty cell of padding on each side keeps the query loops branch-free at edges
-        let origin = lo - Vector::splat(cell);
-        let inv_cell = 1.0 / cell;
-        let mut dims = [1usize; D];
-        for k in 0..D {
-            dims[k] = (((hi[k] - origin[k]) * inv_cell).floor() as usize) + 2;
-        }
-        let ncell: usize = dims.iter().product();
         let mut grid = Self {
-            origin,
-            inv_cell,
+            origin: Vector::zero(),
+            inv_cell: 1.0,
             cell,
-            dims,
-            start: vec![0; ncell + 1],
+            dims: [1; D],
+            start: Vec::new(),
             order: Vec::new(),
             sorted: false,
         };
-        let cell_of: Vec<u32> = if points.len() >= PARALLEL_MIN {
-            points
-                .par_iter()
-                .map(|x| grid.cell_index(x) as u32)
-                .collect()
-        } else {
-            points.iter().map(|x| grid.cell_index(x) as u32).collect()
-        };
-        // counting sort: histogram, exclusive prefix sum, stable scatter
-        for &c in &cell_of {
-            grid.start[c as usize + 1] += 1;
-        }
-        for c in 0..ncell {
-            grid.start[c + 1] += grid.start[c];
-        }
-        let mut fill = grid.start.clone();
-        let mut order = vec![0u32; points.len()];
-        for (i, &c) in cell_of.iter().enumerate() {
-            let slot = &mut fill[c as usize];
-            order[*slot as usize] = i as u32;
-            *slot += 1;
-        }
-        grid.sorted = order.iter().enumerate().all(|(k, &o)| k == o as usize);
-        grid.order = order;
+        grid.rebuild(points, cell);
         grid
     }
 
-    /// The grid of the same points after they were reordered by [`CellGrid::order`]
-    /// (point `order[k]` moved to index `k`): the cells keep their ranges and the order
-    /// becomes the identity.
-    pub fn into_sorted(mut self) -> Self {
+    /// Rebuilds the grid over `points` in the buffers of the last build: a rate
+    /// evaluation allocates nothing here, and holds no second grid at its memory peak.
+    pub fn rebuild(&mut self, points: &[Vector<D>], cell: Real) {
+        assert!(cell > 0.0, "cell size must be positive");
+        let (lo, hi) = bounds(points);
+        // one empty cell of padding on each side keeps the query loops branch-free at edges
+        self.origin = lo - Vector::splat(cell);
+        self.inv_cell = 1.0 / cell;
+        self.cell = cell;
+        for k in 0..D {
+            self.dims[k] = (((hi[k] - self.origin[k]) * self.inv_cell).floor() as usize) + 2;
+        }
+        let ncell: usize = self.dims.iter().product();
+        // counting sort without a copy of the cell indices (each is computed twice, which
+        // is cheaper than 4 bytes per point): histogram in start[c + 1], exclusive prefix
+        // sum, stable scatter that advances start[c] to the end of cell c, shift back
+        let mut start = std::mem::take(&mut self.start);
+        start.clear();
+        start.resize(ncell + 1, 0);
+        for x in points {
+            start[self.cell_index(x) + 1] += 1;
+        }
+        for c in 0..ncell {
+            start[c + 1] += start[c];
+        }
+        self.order.clear();
+        self.order.resize(points.len(), 0);
+        for (i, x) in points.iter().enumerate() {
+            let slot = &mut start[self.cell_index(x)];
+            self.order[*slot as usize] = i as u32;
+            *slot += 1;
+        }
+        start.copy_within(0..ncell, 1);
+        start[0] = 0;
+        self.start = start;
+        self.sorted = self.order.iter().enumerate().all(|(k, &o)| k == o as usize);
+    }
+
+    /// Makes this the grid of the same points after they were reordered by
+    /// [`CellGrid::order`] (point `order[k]` moved to index `k`): the cells keep their
+    /// ranges and the order becomes the identity.
+    pub fn mark_sorted(&mut self) {
         for (k, o) in self.order.iter_mut().enumerate() {
             *o = k as u32;
         }
         self.sorted = true;
-        self
     }
 
     /// Whether the points are stored in cell order ([`CellGrid::order`] is the identity).
@@ -268,6 +269,9 @@ impl NeighbourList {
             lb.walls.clear();
             let first = b * block;
             let last = (first + block).min(fluid.len());
+            // exactly `block + 1` offsets: growth by doubling would double them
+            lb.mask_start.reserve_exact(last - first + 1);
+            lb.wall_start.reserve_exact(last - first + 1);
             for x in &fluid[first..last] {
                 lb.mask_start.push(lb.words.len() as u32);
                 masks(x, fluid_grid, fluid, r2, &mut lb.words);

@@ -303,7 +303,7 @@ mod tests {
             let mut grid = CellGrid::build(&fluid, kernel.support());
             if sorted {
                 fluid = grid.order().iter().map(|&k| fluid[k as usize]).collect();
-                grid = grid.into_sorted();
+                grid.mark_sorted();
             }
             assert_eq!(grid.is_sorted(), sorted);
             let mut nb = Neighbourhood {

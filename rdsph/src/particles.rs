@@ -55,6 +55,17 @@ impl<const D: usize> Fluid<D> {
         permute(&mut self.psi, perm);
         permute(&mut self.id, perm);
     }
+    /// Drops the arrays' growth slack (up to half of each after the pushes of a setup);
+    /// the arrays are reordered in place from then on, so the slack would stay for the run.
+    pub fn shrink_to_fit(&mut self) {
+        self.x.shrink_to_fit();
+        self.v.shrink_to_fit();
+        self.rho.shrink_to_fit();
+        self.p.shrink_to_fit();
+        self.mass.shrink_to_fit();
+        self.psi.shrink_to_fit();
+        self.id.shrink_to_fit();
+    }
     /// Keeps only the particles for which `keep[k]` is true (order preserved).
     pub fn retain(&mut self, keep: &[bool]) {
         retain(&mut self.x, keep);
@@ -118,18 +129,76 @@ impl<const D: usize> Boundary<D> {
     }
 }
 
-/// `a[k] = old_a[perm[k]]`.
-pub fn permute<T: Copy>(a: &mut Vec<T>, perm: &[u32]) {
-    debug_assert_eq!(a.len(), perm.len());
-    let new: Vec<T> = perm.iter().map(|&k| a[k as usize]).collect();
-    *a = new;
+/// `a[k] = old_a[perm[k]]`, in place: each cycle of `perm` is walked once, with one
+/// element held aside, so the reordering inside every rate evaluation allocates nothing
+/// but a bit per element (no second copy of the array at the memory peak). An empty array
+/// (a state not held yet, or not evolved) stays empty.
+pub fn permute<T: Copy>(a: &mut [T], perm: &[u32]) {
+    if a.is_empty() {
+        return;
+    }
+    assert_eq!(
+        a.len(),
+        perm.len(),
+        "permutation and array differ in length"
+    );
+    let mut done = vec![0u64; a.len().div_ceil(64)];
+    for start in 0..a.len() {
+        if done[start / 64] >> (start % 64) & 1 == 1 {
+            continue;
+        }
+        let held = a[start];
+        let mut k = start;
+        loop {
+            done[k / 64] |= 1 << (k % 64);
+            let from = perm[k] as usize;
+            if from == start {
+                a[k] = held;
+                break;
+            }
+            a[k] = a[from];
+            k = from;
+        }
+    }
 }
 
-fn retain<T: Copy>(a: &mut Vec<T>, keep: &[bool]) {
+/// Keeps the elements `k` with `keep[k]` (order preserved); an empty array (a state the
+/// scheme does not evolve) stays empty.
+pub fn retain<T>(a: &mut Vec<T>, keep: &[bool]) {
+    if a.is_empty() {
+        return;
+    }
+    debug_assert_eq!(a.len(), keep.len());
     let mut k = 0;
     a.retain(|_| {
         let r = keep[k];
         k += 1;
         r
     });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::permute;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// The in-place cycle walk gives the gather `a[k] = old_a[perm[k]]`.
+        #[test]
+        fn permute_in_place_is_the_gather(n in 0usize..300, seed in any::<u64>()) {
+            // a random permutation of 0..n (Fisher-Yates on a small LCG)
+            let mut perm: Vec<u32> = (0..n as u32).collect();
+            let mut r = seed | 1;
+            for k in (1..n).rev() {
+                r = r.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                perm.swap(k, (r >> 33) as usize % (k + 1));
+            }
+            let old: Vec<u64> = (0..n as u64).map(|k| k * 7 + 3).collect();
+            let mut a = old.clone();
+            permute(&mut a, &perm);
+            for k in 0..n {
+                prop_assert_eq!(a[k], old[perm[k] as usize]);
+            }
+        }
+    }
 }

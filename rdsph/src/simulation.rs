@@ -18,7 +18,7 @@ use crate::math::{Real, Vector};
 use crate::neighbours::{CellGrid, NeighbourList};
 use crate::open::OpenBoundaries;
 use crate::pairloop::{for_each_fluid_near, gather_vec, Neighbourhood};
-use crate::particles::{permute, Boundary, Fluid};
+use crate::particles::{permute, retain, Boundary, Fluid};
 use crate::scheme::gradient::GradientSweep;
 use crate::scheme::shifting::ShiftSweep;
 use crate::scheme::{Physics, Rate, Scheme, SchemeKind, Workspace};
@@ -250,7 +250,9 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
         let order = wall_grid.order().to_vec();
         boundary.permute(&order);
         let wall_grid = CellGrid::build(&boundary.x, kernel.support());
-        let fluid_grid = CellGrid::build(&setup.fluid.x, kernel.support());
+        let mut fluid = setup.fluid;
+        fluid.shrink_to_fit();
+        let fluid_grid = CellGrid::build(&fluid.x, kernel.support());
         let first_body = case.wall.len();
         let bodies: Vec<RigidBody<D>> = case
             .body
@@ -281,9 +283,9 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
             phys,
             scheme,
             kernel,
-            rates: vec![Rate::default(); setup.fluid.len()],
+            rates: vec![Rate::default(); fluid.len()],
             work: Workspace::default(),
-            fluid: setup.fluid,
+            fluid,
             boundary,
             walls: setup.walls,
             probes: setup.probes,
@@ -342,25 +344,19 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
         // walk memory in cell order: reorder the fluid (and the half-step state the second
         // kick needs) by the grid of the new positions, so that the pair loops read each
         // row of cells as one contiguous range of the arrays
-        let grid = CellGrid::build(&self.fluid.x, self.kernel.support());
-        self.fluid_grid = if grid.is_sorted() {
-            grid
-        } else {
-            let order = grid.order();
+        self.fluid_grid
+            .rebuild(&self.fluid.x, self.kernel.support());
+        if !self.fluid_grid.is_sorted() {
+            let order = self.fluid_grid.order();
             self.fluid.permute(order);
-            let n = self.fluid.len();
-            if self.half.v.len() == n {
-                permute(&mut self.half.v, order);
-            }
-            for a in [&mut self.half.rho, &mut self.half.psi] {
-                if a.len() == n {
-                    permute(a, order);
-                }
-            }
-            grid.into_sorted()
-        };
+            permute(&mut self.half.v, order);
+            permute(&mut self.half.rho, order);
+            permute(&mut self.half.psi, order);
+            self.fluid_grid.mark_sorted();
+        }
         if self.walls.iter().any(|w| w.moving) || !self.bodies.is_empty() {
-            self.wall_grid = CellGrid::build(&self.boundary.x, self.kernel.support());
+            self.wall_grid
+                .rebuild(&self.boundary.x, self.kernel.support());
         }
         let mut list = std::mem::take(&mut self.list);
         self.neighbourhood().list_into(&mut list);
@@ -448,7 +444,13 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
     pub fn step(&mut self) {
         let dt = self.dt;
         let t1 = Instant::now();
-        kick_drift(&mut self.fluid, &self.rates, &mut self.half, dt);
+        kick_drift(
+            &mut self.fluid,
+            &self.rates,
+            &mut self.half,
+            dt,
+            self.scheme.uses_psi(),
+        );
         for (k, g) in self.boundary.group.iter().enumerate() {
             let w = &self.walls[*g as usize];
             if w.moving {
@@ -508,7 +510,8 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
             .with_min_len(4096)
             .for_each(|(x, d)| *x += *d);
         let t = Instant::now();
-        self.fluid_grid = CellGrid::build(&self.fluid.x, self.kernel.support());
+        self.fluid_grid
+            .rebuild(&self.fluid.x, self.kernel.support());
         self.clock.neighbours += t.elapsed().as_secs_f64();
     }
 
@@ -553,23 +556,10 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
         let removed = keep.iter().filter(|k| !**k).count();
         if removed > 0 {
             self.fluid.retain(&keep);
-            let mut k = 0;
-            self.rates.retain(|_| {
-                k += 1;
-                keep[k - 1]
-            });
-            for a in [&mut self.half.rho, &mut self.half.psi] {
-                let mut k = 0;
-                a.retain(|_| {
-                    k += 1;
-                    keep[k - 1]
-                });
-            }
-            let mut k = 0;
-            self.half.v.retain(|_| {
-                k += 1;
-                keep[k - 1]
-            });
+            retain(&mut self.rates, &keep);
+            retain(&mut self.half.v, &keep);
+            retain(&mut self.half.rho, &keep);
+            retain(&mut self.half.psi, &keep);
             self.lost += removed as u64;
         }
     }
