@@ -333,13 +333,7 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
 
     /// Pressure from the EOS, neighbour grids, rates of the current state.
     pub fn evaluate(&mut self) {
-        let eos = self.phys.eos;
-        self.fluid
-            .p
-            .par_iter_mut()
-            .zip(&self.fluid.rho)
-            .with_min_len(4096)
-            .for_each(|(p, &rho)| *p = eos.pressure(rho));
+        self.update_pressure();
         let t = Instant::now();
         // walk memory in cell order: reorder the fluid (and the half-step state the second
         // kick needs) by the grid of the new positions, so that the pair loops read each
@@ -380,6 +374,17 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
         self.rates = rates;
         self.work = work;
         self.body_loads();
+    }
+
+    /// `p = P(rho)` (the EOS) for every fluid particle.
+    fn update_pressure(&mut self) {
+        let eos = self.phys.eos;
+        self.fluid
+            .p
+            .par_iter_mut()
+            .zip(&self.fluid.rho)
+            .with_min_len(4096)
+            .for_each(|(p, &rho)| *p = eos.pressure(rho));
     }
 
     /// Fluid force and torque on every body at the current state (see [`crate::body`]).
@@ -470,9 +475,7 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
         let eos = self.phys.eos;
         // open sides: relax the damping zones over the whole step (operator splitting)
         self.open.relax(&mut self.fluid, &eos, dt);
-        for (p, &rho) in self.fluid.p.iter_mut().zip(&self.fluid.rho) {
-            *p = eos.pressure(rho);
-        }
+        self.update_pressure();
         self.shift(dt);
         let g = self.phys.gravity;
         for b in &mut self.bodies {
