@@ -587,10 +587,29 @@ fn count_pairs<const D: usize, K: Kernel<D>>(sim: &Simulation<D, K>) -> (u64, u6
 }
 
 /// Resets the peak resident set size of this process to its current size (Linux:
-/// writing `5` to `/proc/self/clear_refs`); false where that is not possible.
+/// writing `5` to `/proc/self/clear_refs`); false where that is not possible. The memory
+/// the allocator still holds from the previous runs is handed back first, so that a run's
+/// peak is what that run needs, not what an earlier one left behind.
 fn reset_peak_rss() -> bool {
+    release_free_heap();
     std::fs::write("/proc/self/clear_refs", "5").is_ok()
 }
+
+/// Returns the free memory of the C allocator to the system (glibc's `malloc_trim`).
+#[cfg(all(target_os = "linux", target_env = "gnu"))]
+fn release_free_heap() {
+    extern "C" {
+        fn malloc_trim(pad: usize) -> std::ffi::c_int;
+    }
+    // SAFETY: malloc_trim only releases free pages of glibc's heap; it takes no pointers.
+    unsafe {
+        malloc_trim(0);
+    }
+}
+
+/// Elsewhere there is nothing to release: the peak may include earlier runs' free memory.
+#[cfg(not(all(target_os = "linux", target_env = "gnu")))]
+fn release_free_heap() {}
 
 /// Peak resident set size of this process (`VmHWM` in `/proc/self/status`), in bytes.
 fn peak_rss_bytes() -> Option<u64> {
