@@ -461,6 +461,7 @@ fn cavity_re100_matches_ghia_at_l30_rdivu() {
 #[test]
 #[ignore]
 fn cavity_re100_matches_ghia_at_l60() {
+    let _one_at_a_time = common::long_test();
     let classical = run("classical", 60, 15.0);
     let rdivu = run("rdivu", 60, 15.0);
     check(&classical, 0.04, 0.07, 0.03, 0.5);

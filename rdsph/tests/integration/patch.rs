@@ -206,6 +206,7 @@ fn patch_test_l50() {
 #[test]
 #[ignore = "long: run with cargo test --release -- --ignored"]
 fn patch_test_l100() {
+    let _one_at_a_time = common::long_test();
     // classical SPH's own acoustic oscillation (RMS 0.5 rho0 U^2) still moves its window
     // mean at this resolution (15 % below R-div(u)): reported, not asserted
     check(100, Means::RiemannFamily);
@@ -214,5 +215,6 @@ fn patch_test_l100() {
 #[test]
 #[ignore = "long: run with cargo test --release -- --ignored"]
 fn patch_test_l200() {
+    let _one_at_a_time = common::long_test();
     check(200, Means::AllAgree);
 }

@@ -109,11 +109,13 @@ fn soak(kind: &str, steps: u64) {
 #[test]
 #[ignore = "long: run with cargo test --release -- --ignored"]
 fn soak_classical_20000_steps() {
+    let _one_at_a_time = common::long_test();
     soak("classical", 20_000);
 }
 
 #[test]
 #[ignore = "long: run with cargo test --release -- --ignored"]
 fn soak_rdivu_20000_steps() {
+    let _one_at_a_time = common::long_test();
     soak("rdivu", 20_000);
 }

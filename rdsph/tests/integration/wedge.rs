@@ -137,11 +137,13 @@ fn constant_velocity(resolution: u32, tol: Real) {
 #[test]
 #[ignore = "long: run with cargo test --release -- --ignored"]
 fn constant_velocity_pressure_is_self_similar_l141() {
+    let _one_at_a_time = common::long_test();
     constant_velocity(141, 0.2);
 }
 
 #[test]
 #[ignore = "long: run with cargo test --release -- --ignored"]
 fn constant_velocity_pressure_is_self_similar_l188() {
+    let _one_at_a_time = common::long_test();
     constant_velocity(188, 0.1);
 }

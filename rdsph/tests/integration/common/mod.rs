@@ -26,3 +26,13 @@ pub fn with_threads<T: Send>(n: usize, f: impl FnOnce() -> T + Send) -> T {
         .unwrap()
         .install(f)
 }
+
+/// Runs the long (`#[ignore]`d) tests one at a time: under `--ignored` libtest would run
+/// them side by side in one process, and the soak tests measure that process's resident
+/// memory, which the others' allocations would then make grow. Hold the guard for the
+/// whole test.
+pub fn long_test() -> std::sync::MutexGuard<'static, ()> {
+    static LOCK: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    // a failed long test poisons the lock; the next ones still run
+    LOCK.lock().unwrap_or_else(|e| e.into_inner())
+}
