@@ -246,10 +246,10 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
         };
         let kernel = K::new(h);
         let mut boundary = setup.boundary;
-        let wall_grid = CellGrid::build(&boundary.x, kernel.support());
-        let order = wall_grid.order().to_vec();
-        boundary.permute(&order);
-        let wall_grid = CellGrid::build(&boundary.x, kernel.support());
+        // walls in cell order too, once: they move only as bodies or moving walls
+        let mut wall_grid = CellGrid::build(&boundary.x, kernel.support());
+        boundary.permute(wall_grid.order());
+        wall_grid.mark_sorted();
         let mut fluid = setup.fluid;
         fluid.shrink_to_fit();
         let fluid_grid = CellGrid::build(&fluid.x, kernel.support());
