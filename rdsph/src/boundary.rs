@@ -23,7 +23,7 @@
 //! Both are exact where the hydrostatic wall pressure is positive below the particle.
 //! Every scheme (classical, Riemann) and moving bodies share this one function.
 
-use crate::math::{Real, Vector};
+use crate::math::{Lanes, Real, Scalar, Vector, LANES};
 use crate::particles::{Boundary, Fluid, Slip};
 use crate::scheme::Physics;
 use serde::{Deserialize, Serialize};
@@ -52,19 +52,20 @@ impl WallPressure {
     }
 }
 
-/// The state of one side of a pair as the pair functions see it.
+/// The state of one side of a pair as the pair functions see it: of one pair (`T = Real`)
+/// or of [`LANES`] pairs at once (`T = Lanes`).
 #[derive(Clone, Copy, Debug)]
-pub struct PairState<const D: usize> {
+pub struct PairState<const D: usize, T = Real> {
     /// Velocity (m/s).
-    pub v: Vector<D>,
+    pub v: Vector<D, T>,
     /// Density (kg/m^3).
-    pub rho: Real,
+    pub rho: T,
     /// Pressure (Pa).
-    pub p: Real,
+    pub p: T,
     /// Mass (kg); the volume is `m/rho`.
-    pub m: Real,
+    pub m: T,
     /// Divergence-cleaning scalar (Pa).
-    pub psi: Real,
+    pub psi: T,
 }
 
 impl<const D: usize> PairState<D> {
@@ -83,6 +84,36 @@ impl<const D: usize> PairState<D> {
     #[inline(always)]
     pub fn volume(&self) -> Real {
         self.m / self.rho
+    }
+}
+
+impl<const D: usize> PairState<D, Lanes> {
+    /// States of the fluid particles `js`, one per lane. `psi` is read only when `with_psi`
+    /// (it is left zero otherwise, for sweeps that do not use it).
+    #[inline(always)]
+    pub fn of_fluids(f: &Fluid<D>, js: &[usize; LANES], with_psi: bool) -> Self {
+        Self {
+            v: Vector(std::array::from_fn(|c| Lanes::from_fn(|k| f.v[js[k]][c]))),
+            rho: Lanes::from_fn(|k| f.rho[js[k]]),
+            p: Lanes::from_fn(|k| f.p[js[k]]),
+            m: Lanes::from_fn(|k| f.mass[js[k]]),
+            psi: if with_psi {
+                Lanes::from_fn(|k| f.psi[js[k]])
+            } else {
+                Lanes::ZERO
+            },
+        }
+    }
+    /// The one state `s` in every lane.
+    #[inline(always)]
+    pub fn splat(s: &PairState<D>) -> Self {
+        Self {
+            v: Vector::lift(&s.v),
+            rho: Lanes::splat(s.rho),
+            p: Lanes::splat(s.p),
+            m: Lanes::splat(s.m),
+            psi: Lanes::splat(s.psi),
+        }
     }
 }
 

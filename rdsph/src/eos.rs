@@ -4,7 +4,7 @@
 //! `rho(p) = rho0 (1 + p/B)^(1/gamma)` rebuilds densities from pressures (wall states,
 //! reconstructed Riemann states, hydrostatic initialisation).
 
-use crate::math::Real;
+use crate::math::{Real, Scalar};
 
 /// Tait equation of state with fixed reference density and numerical speed of sound.
 #[derive(Clone, Copy, Debug)]
@@ -86,13 +86,20 @@ impl Tait {
     /// al. (2019). For `|dp| < 1e-3 B` (always the case over a kernel support in a
     /// weakly-compressible run) a third-order series with error below `3e-14 rho0 (dp/B)^4`,
     /// without the cancellation of `rho(dp) - rho0`; else [`Tait::density`].
+    /// Lane by lane for `T = Lanes`: the series for all, then the rare lanes outside its
+    /// range from [`Tait::density`].
     #[inline(always)]
-    pub fn density_excess(&self, dp: Real) -> Real {
-        let x = dp * self.inv_b;
-        if self.gamma == 7.0 && x.abs() < 1e-3 {
-            return self.rho0 * x * (1.0 / 7.0 + x * (-3.0 / 49.0 + x * (13.0 / 343.0)));
+    pub fn density_excess<T: Scalar>(&self, dp: T) -> T {
+        let x = dp * T::splat(self.inv_b);
+        let mut e = T::splat(self.rho0)
+            * x
+            * (T::splat(1.0 / 7.0) + x * (T::splat(-3.0 / 49.0) + x * T::splat(13.0 / 343.0)));
+        for ((e, &x), &dp) in e.lanes_mut().iter_mut().zip(x.lanes()).zip(dp.lanes()) {
+            if !(self.gamma == 7.0 && x.abs() < 1e-3) {
+                *e = self.density(dp) - self.rho0;
+            }
         }
-        self.density(dp) - self.rho0
+        e
     }
 
     /// Density (kg/m^3) at pressure `p` (Pa) of a particle whose own state is `(rho_i, p_i)`:

@@ -5,7 +5,7 @@
 //! finite at `r -> 0`. Kernels are generic parameters of the pair-loop driver, so the choice
 //! is made once at the top and dispatch inside the loops is static.
 
-use crate::math::Real;
+use crate::math::{Real, Scalar};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
@@ -23,10 +23,17 @@ pub trait Kernel<const D: usize>: Copy + Send + Sync + 'static {
     fn w(&self, r: Real) -> Real;
     /// `W'(r)/r` (1/m^(D+2)); `grad_i W_ij = dw_over_r(r) * (x_i - x_j)`.
     fn dw_over_r(&self, r: Real) -> Real;
-    /// Both at once (the pair loop's common case).
+    /// Both at once (the pair loop's common case), for one distance or for [`LANES`] of
+    /// them (`T = Lanes`): lane `k` is bitwise `(w(r_k), dw_over_r(r_k))`.
+    ///
+    /// [`LANES`]: crate::math::LANES
     #[inline(always)]
-    fn w_and_dw_over_r(&self, r: Real) -> (Real, Real) {
-        (self.w(r), self.dw_over_r(r))
+    fn w_and_dw_over_r<T: Scalar>(&self, r: T) -> (T, T) {
+        let (mut w, mut dw) = (r, r);
+        for ((w, dw), &r) in w.lanes_mut().iter_mut().zip(dw.lanes_mut()).zip(r.lanes()) {
+            (*w, *dw) = (self.w(r), self.dw_over_r(r));
+        }
+        (w, dw)
     }
 }
 
@@ -86,17 +93,19 @@ impl<const D: usize> Kernel<D> for WendlandC2<D> {
         let t = 1.0 - 0.5 * q;
         -5.0 * self.alpha * t * t * t * self.inv_h * self.inv_h
     }
+    /// Without a branch (zero selected outside the support), so that it vectorises.
     #[inline(always)]
-    fn w_and_dw_over_r(&self, r: Real) -> (Real, Real) {
-        let q = r * self.inv_h;
-        if q >= 2.0 {
-            return (0.0, 0.0);
-        }
-        let t = 1.0 - 0.5 * q;
+    fn w_and_dw_over_r<T: Scalar>(&self, r: T) -> (T, T) {
+        let q = r * T::splat(self.inv_h);
+        let t = T::splat(1.0) - T::splat(0.5) * q;
         let t3 = t * t * t;
+        let w = T::splat(self.alpha) * t3 * t * (T::splat(2.0) * q + T::splat(1.0));
+        let inv_h = T::splat(self.inv_h);
+        let dw = T::splat(-5.0 * self.alpha) * t3 * inv_h * inv_h;
+        let two = T::splat(2.0);
         (
-            self.alpha * t3 * t * (2.0 * q + 1.0),
-            -5.0 * self.alpha * t3 * self.inv_h * self.inv_h,
+            T::select_lt(q, two, w, T::ZERO),
+            T::select_lt(q, two, dw, T::ZERO),
         )
     }
 }
@@ -278,5 +287,41 @@ mod tests {
         fd::<3, WendlandC2<3>>();
         fd::<2, CubicSpline<2>>();
         fd::<3, CubicSpline<3>>();
+    }
+    /// `w_and_dw_over_r` agrees with `w` and `dw_over_r` (to round-off: the products are
+    /// grouped differently), is exactly zero from `2h` on, and its lane form is bitwise its
+    /// one-distance form, lane by lane, in and out of the support.
+    #[test]
+    fn combined_and_lane_forms_agree() {
+        use crate::math::{Lanes, LANES};
+        fn check<const D: usize, K: Kernel<D>>() {
+            let k = K::new(0.013);
+            let rs: Vec<Real> = (0..=96).map(|n| n as Real * 0.0275 * k.h()).collect();
+            for r in &rs {
+                let (w, dw) = k.w_and_dw_over_r(*r);
+                let scale = k.w(0.0).abs() + k.dw_over_r(0.0).abs();
+                assert!((w - k.w(*r)).abs() <= 1e-14 * scale, "w at r = {r}");
+                assert!(
+                    (dw - k.dw_over_r(*r)).abs() <= 1e-14 * scale,
+                    "dw at r = {r}"
+                );
+                if *r >= k.support() {
+                    assert_eq!((w, dw), (0.0, 0.0));
+                }
+            }
+            for chunk in rs.chunks(LANES) {
+                let r = Lanes::from_fn(|l| chunk[l.min(chunk.len() - 1)]);
+                let (w, dw) = k.w_and_dw_over_r(r);
+                for (l, &rl) in chunk.iter().enumerate() {
+                    let (wl, dwl) = k.w_and_dw_over_r(rl);
+                    assert_eq!(w.0[l].to_bits(), wl.to_bits());
+                    assert_eq!(dw.0[l].to_bits(), dwl.to_bits());
+                }
+            }
+        }
+        check::<2, WendlandC2<2>>();
+        check::<3, WendlandC2<3>>();
+        check::<2, CubicSpline<2>>();
+        check::<3, CubicSpline<3>>();
     }
 }

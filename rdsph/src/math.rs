@@ -8,37 +8,38 @@ use std::ops::{Add, AddAssign, Div, Index, IndexMut, Mul, Neg, Sub, SubAssign};
 /// Floating-point type of the solver state.
 pub type Real = f64;
 
-/// A `D`-dimensional vector.
+/// A `D`-dimensional vector. Its components are `Real` everywhere but in the pair
+/// functions, which also compute on [`Lanes`]: several pairs at once, with the same
+/// operations in the same order lane by lane.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Vector<const D: usize>(pub [Real; D]);
+pub struct Vector<const D: usize, T = Real>(pub [T; D]);
 
-impl<const D: usize> Default for Vector<D> {
+impl<const D: usize, T: Scalar> Default for Vector<D, T> {
     fn default() -> Self {
         Self::zero()
     }
 }
 
-impl<const D: usize> Vector<D> {
+impl<const D: usize, T: Scalar> Vector<D, T> {
     /// The zero vector.
     #[inline(always)]
     pub const fn zero() -> Self {
-        Vector([0.0; D])
+        Vector([T::ZERO; D])
     }
     /// A vector with every component equal to `v`.
     #[inline(always)]
-    pub const fn splat(v: Real) -> Self {
+    pub const fn splat(v: T) -> Self {
         Vector([v; D])
     }
-    /// Builds a vector from a slice of length `D` (panics otherwise: callers check lengths).
-    pub fn from_slice(s: &[Real]) -> Self {
-        let mut v = Self::zero();
-        v.0.copy_from_slice(s);
-        v
+    /// The `Real` vector `v` in every lane.
+    #[inline(always)]
+    pub fn lift(v: &Vector<D>) -> Self {
+        Vector(v.0.map(T::splat))
     }
     /// Dot product.
     #[inline(always)]
-    pub fn dot(&self, o: &Self) -> Real {
-        let mut s = 0.0;
+    pub fn dot(&self, o: &Self) -> T {
+        let mut s = T::ZERO;
         for k in 0..D {
             s += self.0[k] * o.0[k];
         }
@@ -46,13 +47,30 @@ impl<const D: usize> Vector<D> {
     }
     /// Squared Euclidean norm.
     #[inline(always)]
-    pub fn norm2(&self) -> Real {
+    pub fn norm2(&self) -> T {
         self.dot(self)
     }
     /// Euclidean norm.
     #[inline(always)]
-    pub fn norm(&self) -> Real {
+    pub fn norm(&self) -> T {
         self.norm2().sqrt()
+    }
+}
+
+impl<const D: usize> Vector<D, Lanes> {
+    /// Lane `k` as a `Real` vector.
+    #[inline(always)]
+    pub fn lane(&self, k: usize) -> Vector<D> {
+        Vector(self.0.map(|c| c.0[k]))
+    }
+}
+
+impl<const D: usize> Vector<D> {
+    /// Builds a vector from a slice of length `D` (panics otherwise: callers check lengths).
+    pub fn from_slice(s: &[Real]) -> Self {
+        let mut v = Self::zero();
+        v.0.copy_from_slice(s);
+        v
     }
     /// Unit vector in the same direction, or zero for the zero vector.
     pub fn normalized(&self) -> Self {
@@ -96,23 +114,23 @@ impl<const D: usize> Vector<D> {
     }
 }
 
-impl<const D: usize> Index<usize> for Vector<D> {
-    type Output = Real;
+impl<const D: usize, T> Index<usize> for Vector<D, T> {
+    type Output = T;
     #[inline(always)]
-    fn index(&self, k: usize) -> &Real {
+    fn index(&self, k: usize) -> &T {
         &self.0[k]
     }
 }
-impl<const D: usize> IndexMut<usize> for Vector<D> {
+impl<const D: usize, T> IndexMut<usize> for Vector<D, T> {
     #[inline(always)]
-    fn index_mut(&mut self, k: usize) -> &mut Real {
+    fn index_mut(&mut self, k: usize) -> &mut T {
         &mut self.0[k]
     }
 }
 
 macro_rules! vec_binop {
     ($tr:ident, $f:ident, $op:tt) => {
-        impl<const D: usize> $tr for Vector<D> {
+        impl<const D: usize, T: Scalar> $tr for Vector<D, T> {
             type Output = Self;
             #[inline(always)]
             fn $f(self, o: Self) -> Self {
@@ -128,7 +146,7 @@ macro_rules! vec_binop {
 vec_binop!(Add, add, +);
 vec_binop!(Sub, sub, -);
 
-impl<const D: usize> AddAssign for Vector<D> {
+impl<const D: usize, T: Scalar> AddAssign for Vector<D, T> {
     #[inline(always)]
     fn add_assign(&mut self, o: Self) {
         for k in 0..D {
@@ -136,7 +154,7 @@ impl<const D: usize> AddAssign for Vector<D> {
         }
     }
 }
-impl<const D: usize> SubAssign for Vector<D> {
+impl<const D: usize, T: Scalar> SubAssign for Vector<D, T> {
     #[inline(always)]
     fn sub_assign(&mut self, o: Self) {
         for k in 0..D {
@@ -144,13 +162,13 @@ impl<const D: usize> SubAssign for Vector<D> {
         }
     }
 }
-impl<const D: usize> Mul<Real> for Vector<D> {
+impl<const D: usize, T: Scalar> Mul<T> for Vector<D, T> {
     type Output = Self;
     #[inline(always)]
-    fn mul(self, s: Real) -> Self {
+    fn mul(self, s: T) -> Self {
         let mut r = self;
         for k in 0..D {
-            r.0[k] *= s;
+            r.0[k] = r.0[k] * s;
         }
         r
     }
@@ -162,18 +180,193 @@ impl<const D: usize> Mul<Vector<D>> for Real {
         v * self
     }
 }
-impl<const D: usize> Div<Real> for Vector<D> {
+impl<const D: usize, T: Scalar> Div<T> for Vector<D, T> {
     type Output = Self;
     #[inline(always)]
-    fn div(self, s: Real) -> Self {
-        self * (1.0 / s)
+    fn div(self, s: T) -> Self {
+        self * (T::splat(1.0) / s)
     }
 }
-impl<const D: usize> Neg for Vector<D> {
+impl<const D: usize, T: Scalar> Neg for Vector<D, T> {
     type Output = Self;
     #[inline(always)]
     fn neg(self) -> Self {
-        self * -1.0
+        self * T::splat(-1.0)
+    }
+}
+
+/// What the pair functions compute in: a `Real`, or [`Lanes`]. Every operation acts lane
+/// by lane exactly as on `Real`, so a pair function written over `T: Scalar` gives, in
+/// lane `k` of its `Lanes` form, bitwise what its `Real` form gives for pair `k`.
+pub trait Scalar:
+    Copy
+    + std::fmt::Debug
+    + PartialEq
+    + Send
+    + Sync
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+    + Neg<Output = Self>
+    + AddAssign
+    + SubAssign
+{
+    /// Zero in every lane.
+    const ZERO: Self;
+    /// `v` in every lane.
+    fn splat(v: Real) -> Self;
+    /// Square root.
+    fn sqrt(self) -> Self;
+    /// `Real::min` lane by lane.
+    fn min(self, o: Self) -> Self;
+    /// `Real::abs` lane by lane.
+    fn abs(self) -> Self;
+    /// `yes` where `a < b`, `no` elsewhere, lane by lane (a branch-free select).
+    fn select_lt(a: Self, b: Self, yes: Self, no: Self) -> Self;
+    /// The lanes, in order.
+    fn lanes(&self) -> &[Real];
+    /// The lanes, in order, to fix some up one by one (a rare branch of a pair function).
+    fn lanes_mut(&mut self) -> &mut [Real];
+}
+
+impl Scalar for Real {
+    const ZERO: Self = 0.0;
+    #[inline(always)]
+    fn splat(v: Real) -> Self {
+        v
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        Real::sqrt(self)
+    }
+    #[inline(always)]
+    fn min(self, o: Self) -> Self {
+        Real::min(self, o)
+    }
+    #[inline(always)]
+    fn abs(self) -> Self {
+        Real::abs(self)
+    }
+    #[inline(always)]
+    fn select_lt(a: Self, b: Self, yes: Self, no: Self) -> Self {
+        if a < b {
+            yes
+        } else {
+            no
+        }
+    }
+    #[inline(always)]
+    fn lanes(&self) -> &[Real] {
+        std::slice::from_ref(self)
+    }
+    #[inline(always)]
+    fn lanes_mut(&mut self) -> &mut [Real] {
+        std::slice::from_mut(self)
+    }
+}
+
+/// Number of pairs a [`Lanes`] holds: four `f64`, one AVX2 register.
+pub const LANES: usize = 4;
+
+/// [`LANES`] values of one quantity, one per pair, computed together so that the compiler
+/// can keep them in one vector register (the pair loops' SIMD form, `pairloop`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(align(32))]
+pub struct Lanes(pub [Real; LANES]);
+
+impl Lanes {
+    /// Lanes from a function of the lane index.
+    #[inline(always)]
+    pub fn from_fn(f: impl FnMut(usize) -> Real) -> Self {
+        Lanes(std::array::from_fn(f))
+    }
+    #[inline(always)]
+    fn map(self, f: impl Fn(Real) -> Real) -> Self {
+        Lanes(self.0.map(f))
+    }
+    #[inline(always)]
+    fn zip(self, o: Self, f: impl Fn(Real, Real) -> Real) -> Self {
+        Lanes(std::array::from_fn(|k| f(self.0[k], o.0[k])))
+    }
+}
+
+macro_rules! lanes_binop {
+    ($tr:ident, $f:ident, $atr:ident, $af:ident, $op:tt) => {
+        impl $tr for Lanes {
+            type Output = Self;
+            #[inline(always)]
+            fn $f(self, o: Self) -> Self {
+                self.zip(o, |a, b| a $op b)
+            }
+        }
+        impl $atr for Lanes {
+            #[inline(always)]
+            fn $af(&mut self, o: Self) {
+                *self = *self $op o;
+            }
+        }
+    };
+}
+lanes_binop!(Add, add, AddAssign, add_assign, +);
+lanes_binop!(Sub, sub, SubAssign, sub_assign, -);
+impl Mul for Lanes {
+    type Output = Self;
+    #[inline(always)]
+    fn mul(self, o: Self) -> Self {
+        self.zip(o, |a, b| a * b)
+    }
+}
+impl Div for Lanes {
+    type Output = Self;
+    #[inline(always)]
+    fn div(self, o: Self) -> Self {
+        self.zip(o, |a, b| a / b)
+    }
+}
+impl Neg for Lanes {
+    type Output = Self;
+    #[inline(always)]
+    fn neg(self) -> Self {
+        self.map(|a| -a)
+    }
+}
+
+impl Scalar for Lanes {
+    const ZERO: Self = Lanes([0.0; LANES]);
+    #[inline(always)]
+    fn splat(v: Real) -> Self {
+        Lanes([v; LANES])
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        self.map(Real::sqrt)
+    }
+    #[inline(always)]
+    fn min(self, o: Self) -> Self {
+        self.zip(o, Real::min)
+    }
+    #[inline(always)]
+    fn abs(self) -> Self {
+        self.map(Real::abs)
+    }
+    #[inline(always)]
+    fn select_lt(a: Self, b: Self, yes: Self, no: Self) -> Self {
+        Lanes(std::array::from_fn(|k| {
+            if a.0[k] < b.0[k] {
+                yes.0[k]
+            } else {
+                no.0[k]
+            }
+        }))
+    }
+    #[inline(always)]
+    fn lanes(&self) -> &[Real] {
+        &self.0
+    }
+    #[inline(always)]
+    fn lanes_mut(&mut self) -> &mut [Real] {
+        &mut self.0
     }
 }
 
@@ -415,5 +608,43 @@ mod tests {
             assert!((l - min).abs() < 1e-12, "{diag:?}: {l}");
         }
         assert_eq!(Matrix([[0.25]]).min_symmetric_eigenvalue(), 0.25);
+    }
+    /// Every `Lanes` operation is, lane by lane, bitwise the `Real` one, signed zeros and
+    /// the select included.
+    #[test]
+    fn lanes_are_reals_lane_by_lane() {
+        let a = Lanes([1.5, -0.0, 3.0e-7, -2.5]);
+        let b = Lanes([0.0, 0.0, -4.0, 7.25e3]);
+        type Op = fn(Real, Real) -> Real;
+        let ops: [(Lanes, Op); 7] = [
+            (a + b, |x, y| x + y),
+            (a - b, |x, y| x - y),
+            (a * b, |x, y| x * y),
+            (a / Lanes([2.0, 3.0, -4.0, 7.0]), |x, _| x),
+            (Scalar::min(a, b), Real::min),
+            (
+                Lanes::select_lt(a, b, a, b),
+                |x, y| if x < y { x } else { y },
+            ),
+            (-a, |x, _| -x),
+        ];
+        for (k, (lanes, f)) in ops.iter().enumerate() {
+            for l in 0..LANES {
+                let want = if k == 3 {
+                    a.0[l] / [2.0, 3.0, -4.0, 7.0][l]
+                } else {
+                    f(a.0[l], b.0[l])
+                };
+                assert_eq!(lanes.0[l].to_bits(), want.to_bits(), "op {k} lane {l}");
+            }
+        }
+        let s = Scalar::sqrt(Lanes([4.0, 2.0, 0.0, 1e-300]));
+        let v = Vector::<2, Lanes>([a, b]);
+        for l in 0..LANES {
+            assert_eq!(s.0[l], [4.0, 2.0, 0.0, 1e-300][l].sqrt());
+            assert_eq!(Scalar::abs(a).0[l].to_bits(), a.0[l].abs().to_bits());
+            let vl = v.lane(l);
+            assert_eq!(v.norm2().0[l].to_bits(), vl.norm2().to_bits());
+        }
     }
 }

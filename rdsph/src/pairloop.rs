@@ -8,23 +8,54 @@
 //! in the same order for any number of threads: results are bitwise reproducible.
 
 use crate::kernel::Kernel;
-use crate::math::{Real, Vector};
+use crate::math::{Lanes, Real, Scalar, Vector, LANES};
 use crate::neighbours::{CellGrid, NeighbourList};
 use rayon::prelude::*;
 
-/// Pair geometry, computed once per pair by the driver.
+/// Pair geometry, computed once per pair by the driver: of one pair (`T = Real`) or of
+/// [`LANES`] pairs at once (`T = Lanes`).
 #[derive(Clone, Copy, Debug)]
-pub struct Pair<const D: usize> {
+pub struct Pair<const D: usize, T = Real> {
     /// `x_i - x_j` (m).
-    pub xij: Vector<D>,
+    pub xij: Vector<D, T>,
     /// `|x_i - x_j|` (m), strictly positive.
-    pub r: Real,
+    pub r: T,
     /// `W(r)` (1/m^D).
-    pub w: Real,
+    pub w: T,
     /// `W'(r)/r` (1/m^(D+2)).
-    pub dw: Real,
+    pub dw: T,
     /// `grad_i W_ij = W'(r)/r (x_i - x_j)` (1/m^(D+1)); points from `i` towards `j`.
-    pub grad: Vector<D>,
+    pub grad: Vector<D, T>,
+}
+
+impl<const D: usize, T: Scalar> Pair<D, T> {
+    /// Geometry of the pairs with separations `xij` inside the support, `r > 0`.
+    #[inline(always)]
+    pub fn from_separation<K: Kernel<D>>(kernel: &K, xij: Vector<D, T>) -> Self {
+        let r = xij.norm2().sqrt();
+        let (w, dw) = kernel.w_and_dw_over_r(r);
+        Pair {
+            xij,
+            r,
+            w,
+            dw,
+            grad: xij * dw,
+        }
+    }
+}
+
+impl<const D: usize> Pair<D, Lanes> {
+    /// The geometry of lane `k`.
+    #[inline(always)]
+    pub fn lane(&self, k: usize) -> Pair<D> {
+        Pair {
+            xij: self.xij.lane(k),
+            r: self.r.0[k],
+            w: self.w.0[k],
+            dw: self.dw.0[k],
+            grad: self.grad.lane(k),
+        }
+    }
 }
 
 /// What to compute for one particle and its neighbours. The defaults do nothing, so an
@@ -38,6 +69,27 @@ pub trait Interaction<const D: usize>: Sync {
     fn init(&self, i: usize) -> Self::Acc;
     /// Contribution of fluid neighbour `j` (never `i` itself).
     fn fluid(&self, i: usize, j: usize, pair: &Pair<D>, acc: &mut Self::Acc);
+    /// Whether this interaction has a lane form ([`Interaction::fluid_lanes`]) that the
+    /// driver should use: it then hands over the listed fluid neighbours [`LANES`] at a
+    /// time, with their geometry computed in lanes (SIMD).
+    const LANES: bool = false;
+    /// Contributions of the fluid neighbours `js[..n]` (`1 <= n <= LANES`; the lanes from
+    /// `n` on repeat a valid neighbour and must be ignored), with the geometry of each in
+    /// its lane of `pair`. Must give bitwise what [`Interaction::fluid`] gives for each in
+    /// turn, adding them to `acc` in the order of `js`; the default does exactly that.
+    #[inline(always)]
+    fn fluid_lanes(
+        &self,
+        i: usize,
+        js: &[usize; LANES],
+        n: usize,
+        pair: &Pair<D, Lanes>,
+        acc: &mut Self::Acc,
+    ) {
+        for (k, &j) in js.iter().enumerate().take(n) {
+            self.fluid(i, j, &pair.lane(k), acc);
+        }
+    }
     /// Contribution of boundary particle `w`.
     fn wall(&self, _i: usize, _w: usize, _pair: &Pair<D>, _acc: &mut Self::Acc) {}
     /// Turns the accumulator into the output of particle `i`.
@@ -87,16 +139,7 @@ impl<const D: usize, K: Kernel<D>> Neighbourhood<'_, D, K> {
     /// Geometry of a pair inside the support with `r > 0`.
     #[inline(always)]
     fn geometry(&self, xi: &Vector<D>, xj: &Vector<D>) -> Pair<D> {
-        let xij = *xi - *xj;
-        let r = xij.norm2().sqrt();
-        let (w, dw) = self.kernel.w_and_dw_over_r(r);
-        Pair {
-            xij,
-            r,
-            w,
-            dw,
-            grad: xij * dw,
-        }
+        Pair::from_separation(&self.kernel, *xi - *xj)
     }
 
     /// Calls `f(j, pair)` for every point `j` of `points` (gridded by `grid`) with
@@ -130,6 +173,24 @@ impl<const D: usize, K: Kernel<D>> Neighbourhood<'_, D, K> {
         });
     }
 
+    /// Hands the fluid neighbours `js` of `i` (the first `n` of them real) to `inter` in
+    /// lanes, with their geometry.
+    #[inline(always)]
+    fn lanes<I: Interaction<D>>(
+        &self,
+        i: usize,
+        xi: &Vector<D>,
+        js: &[usize; LANES],
+        n: usize,
+        inter: &I,
+        acc: &mut I::Acc,
+    ) {
+        let xij = Vector(std::array::from_fn(|c| {
+            Lanes::from_fn(|k| xi[c] - self.fluid_x[js[k]][c])
+        }));
+        inter.fluid_lanes(i, js, n, &Pair::from_separation(&self.kernel, xij), acc);
+    }
+
     /// Runs `inter` for fluid particle `i` over all its neighbours (`j != i`: the pair at
     /// `r = 0` is skipped), from the lists if there are any, else from the grids. Both
     /// visit the same pairs in the same order.
@@ -138,6 +199,27 @@ impl<const D: usize, K: Kernel<D>> Neighbourhood<'_, D, K> {
         let xi = &self.fluid_x[i];
         let mut acc = inter.init(i);
         match self.list {
+            Some(list) if I::LANES => {
+                let mut js = [0; LANES];
+                let mut n = 0;
+                list.for_each_fluid(i, xi, self.fluid_grid, |j| {
+                    js[n] = j;
+                    n += 1;
+                    if n == LANES {
+                        self.lanes(i, xi, &js, LANES, inter, &mut acc);
+                        n = 0;
+                    }
+                });
+                if n > 0 {
+                    let last = js[n - 1];
+                    js[n..].fill(last);
+                    self.lanes(i, xi, &js, n, inter, &mut acc);
+                }
+                for &w in list.walls(i) {
+                    let w = w as usize;
+                    inter.wall(i, w, &self.geometry(xi, &self.wall_x[w]), &mut acc);
+                }
+            }
             Some(list) => {
                 list.for_each_fluid(i, xi, self.fluid_grid, |j| {
                     inter.fluid(i, j, &self.geometry(xi, &self.fluid_x[j]), &mut acc)

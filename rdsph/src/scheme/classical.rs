@@ -16,7 +16,7 @@
 
 use super::{viscous_acceleration, Physics, Rate};
 use crate::boundary::{mirror, PairState};
-use crate::math::{Real, Vector};
+use crate::math::{Lanes, Real, Scalar, Vector, LANES};
 use crate::pairloop::{Interaction, Pair};
 use crate::particles::{Boundary, Fluid};
 use serde::{Deserialize, Serialize};
@@ -57,15 +57,19 @@ impl Default for Params {
 }
 
 /// Pair terms of the classical scheme for `i` with neighbour state `sj` (fluid or mirrored
-/// wall): returns `(du_i/dt, drho_i/dt)` contributions (m/s^2, kg/m^3/s).
+/// wall): returns `(du_i/dt, drho_i/dt)` contributions (m/s^2, kg/m^3/s). Written once for
+/// one pair (`T = Real`) and for [`LANES`] pairs at once (`T = Lanes`), with the same
+/// operations in the same order.
+///
+/// [`LANES`]: crate::math::LANES
 #[inline(always)]
-pub fn pair_terms<const D: usize>(
-    si: &PairState<D>,
-    sj: &PairState<D>,
-    pair: &Pair<D>,
+pub fn pair_terms<const D: usize, T: Scalar>(
+    si: &PairState<D, T>,
+    sj: &PairState<D, T>,
+    pair: &Pair<D, T>,
     par: &Params,
     phys: &Physics<D>,
-) -> (Vector<D>, Real) {
+) -> (Vector<D, T>, T) {
     let h = phys.h;
     let c0 = phys.eos.c0;
     let vij = si.v - sj.v;
@@ -75,10 +79,10 @@ pub fn pair_terms<const D: usize>(
     let xdotgrad = pair.dw * r2;
     // the three reciprocals of the pair, 1/(r^2 + 0.01 h^2), 1/(rho_i rho_j) and
     // 1/(rho_i + rho_j), from a single division
-    let r2e = r2 + 0.01 * h * h;
+    let r2e = r2 + T::splat(0.01 * h * h);
     let rr = si.rho * sj.rho;
     let rsum = si.rho + sj.rho;
-    let inv_all = 1.0 / (r2e * rr * rsum);
+    let inv_all = T::splat(1.0) / (r2e * rr * rsum);
     let inv_r2e = rr * rsum * inv_all;
     let inv_rr = r2e * rsum * inv_all;
     let inv_rsum = r2e * rr * inv_all;
@@ -87,16 +91,16 @@ pub fn pair_terms<const D: usize>(
     if par.diffusion != Diffusion::None {
         let mut drho_ij = si.rho - sj.rho;
         if par.diffusion == Diffusion::Fourtakas {
-            let dp = phys.eos.rho0 * phys.gravity.dot(&pair.xij);
+            let dp = T::splat(phys.eos.rho0) * Vector::lift(&phys.gravity).dot(&pair.xij);
             drho_ij -= phys.eos.density_excess(dp);
         }
         let vol_j = sj.m * si.rho * inv_rr; // m_j / rho_j
-        drho += 2.0 * par.delta * h * c0 * vol_j * drho_ij * xdotgrad * inv_r2e;
+        drho += T::splat(2.0 * par.delta * h * c0) * vol_j * drho_ij * xdotgrad * inv_r2e;
     }
     // momentum: symmetric pressure term plus artificial viscosity for approaching pairs
     // (mu = 0 for receding ones; written without a branch, which mispredicted)
-    let mu = h * vdotx.min(0.0) * inv_r2e;
-    let coef = (si.p + sj.p) * inv_rr - 2.0 * par.alpha * c0 * mu * inv_rsum;
+    let mu = T::splat(h) * vdotx.min(T::ZERO) * inv_r2e;
+    let coef = (si.p + sj.p) * inv_rr - T::splat(2.0 * par.alpha * c0) * mu * inv_rsum;
     let mut acc = pair.grad * (-sj.m * coef);
     if phys.viscosity > 0.0 {
         acc += viscous_acceleration(si, sj, pair, phys);
@@ -133,9 +137,11 @@ impl<'a, const D: usize> Forces<'a, D> {
     }
 }
 
-/// Accumulator of the classical sweep: particle `i`'s own state (loaded once) and its sums.
+/// Accumulator of the classical sweep: particle `i`'s own state (loaded once, also in
+/// every lane) and its sums.
 pub struct Sums<const D: usize> {
     si: PairState<D>,
+    si_lanes: PairState<D, Lanes>,
     acc: Vector<D>,
     drho: Real,
 }
@@ -145,8 +151,10 @@ impl<const D: usize> Interaction<D> for Forces<'_, D> {
     type Out = Rate<D>;
     #[inline(always)]
     fn init(&self, i: usize) -> Sums<D> {
+        let si = PairState::of_fluid(self.fluid, i);
         Sums {
-            si: PairState::of_fluid(self.fluid, i),
+            si,
+            si_lanes: PairState::splat(&si),
             acc: Vector::zero(),
             drho: 0.0,
         }
@@ -157,6 +165,25 @@ impl<const D: usize> Interaction<D> for Forces<'_, D> {
         let (a, d) = pair_terms(&acc.si, &sj, pair, &self.params, self.phys);
         acc.acc += a;
         acc.drho += d;
+    }
+    const LANES: bool = true;
+    /// The pair terms of `LANES` neighbours at once, added in order: bitwise
+    /// [`Interaction::fluid`] for each.
+    #[inline(always)]
+    fn fluid_lanes(
+        &self,
+        _i: usize,
+        js: &[usize; LANES],
+        n: usize,
+        pair: &Pair<D, Lanes>,
+        acc: &mut Sums<D>,
+    ) {
+        let sj = PairState::of_fluids(self.fluid, js, false);
+        let (a, d) = pair_terms(&acc.si_lanes, &sj, pair, &self.params, self.phys);
+        for k in 0..n {
+            acc.acc += a.lane(k);
+            acc.drho += d.0[k];
+        }
     }
     #[inline(always)]
     fn wall(&self, i: usize, w: usize, pair: &Pair<D>, acc: &mut Sums<D>) {
@@ -174,5 +201,142 @@ impl<const D: usize> Interaction<D> for Forces<'_, D> {
     }
     fn acceleration(&self, acc: &Sums<D>) -> Option<Vector<D>> {
         Some(acc.acc)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::boundary::WallPressure;
+    use crate::eos::Tait;
+    use crate::kernel::{Kernel, WendlandC2};
+    use crate::neighbours::{CellGrid, NeighbourList};
+    use crate::pairloop::{gather_vec, Neighbourhood};
+    use crate::particles::Slip;
+
+    /// [`Forces`] without its lane form: the driver calls the per-pair path.
+    struct PerPair<'a, const D: usize>(Forces<'a, D>);
+
+    impl<const D: usize> Interaction<D> for PerPair<'_, D> {
+        type Acc = Sums<D>;
+        type Out = Rate<D>;
+        fn init(&self, i: usize) -> Sums<D> {
+            self.0.init(i)
+        }
+        fn fluid(&self, i: usize, j: usize, pair: &Pair<D>, acc: &mut Sums<D>) {
+            self.0.fluid(i, j, pair, acc)
+        }
+        fn wall(&self, i: usize, w: usize, pair: &Pair<D>, acc: &mut Sums<D>) {
+            self.0.wall(i, w, pair, acc)
+        }
+        fn finish(&self, i: usize, acc: Sums<D>) -> Rate<D> {
+            self.0.finish(i, acc)
+        }
+    }
+
+    /// A jittered block of fluid with random velocities and densities over a wall row,
+    /// hashed so that every neighbour count (and so every lane remainder) occurs.
+    fn block<const D: usize>(n: usize, dx: Real) -> (Fluid<D>, Boundary<D>) {
+        let hash = |k: usize, s: usize| {
+            let z = (k as u64)
+                .wrapping_mul(0x9E37_79B9_7F4A_7C15)
+                .wrapping_add(s as u64)
+                .wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            ((z >> 11) as Real / (1u64 << 53) as Real) - 0.5
+        };
+        let mut fluid = Fluid::default();
+        for k in 0..n.pow(D as u32) {
+            let mut x = Vector::<D>::zero();
+            let mut rest = k;
+            for c in 0..D {
+                x[c] = ((rest % n) as Real + 0.3 * hash(k, c)) * dx;
+                rest /= n;
+            }
+            let v = Vector(std::array::from_fn(|c| hash(k, 10 + c)));
+            let rho = 1000.0 * (1.0 + 0.01 * hash(k, 20));
+            fluid.push(x, v, rho, 300.0 * hash(k, 21), 1000.0 * dx.powi(D as i32));
+        }
+        let mut boundary = Boundary::default();
+        for k in 0..n {
+            let mut x = Vector::<D>::zero();
+            x[0] = k as Real * dx;
+            x[D - 1] = -0.5 * dx;
+            boundary.x.push(x);
+            let mut normal = Vector::zero();
+            normal[D - 1] = 1.0;
+            boundary.normal.push(normal);
+            boundary.v.push(Vector::zero());
+            boundary.a.push(Vector::zero());
+            boundary.volume.push(dx.powi(D as i32));
+            boundary.group.push(0);
+            boundary
+                .slip
+                .push(if k % 2 == 0 { Slip::Free } else { Slip::NoSlip });
+        }
+        (fluid, boundary)
+    }
+
+    /// The lane (SIMD) form of the sweep gives bitwise the per-pair form, with every
+    /// option of the pair function on, in 2-D and 3-D. `c0 = 20 m/s` puts most Fourtakas
+    /// terms outside the EOS series' range and `c0 = 200 m/s` inside it, so both branches
+    /// of `density_excess` are mixed within lanes.
+    fn lanes_match_pairs<const D: usize>(n: usize) {
+        let dx = 0.01;
+        let (fluid, boundary) = block::<D>(n, dx);
+        let kernel = WendlandC2::<D>::new(1.3 * dx);
+        let fluid_grid = CellGrid::build(&fluid.x, kernel.support());
+        let wall_grid = CellGrid::build(&boundary.x, kernel.support());
+        let mut nb = Neighbourhood {
+            kernel,
+            fluid_x: &fluid.x,
+            fluid_grid: &fluid_grid,
+            wall_x: &boundary.x,
+            wall_grid: &wall_grid,
+            list: None,
+        };
+        let mut list = NeighbourList::default();
+        nb.list_into(&mut list);
+        nb.list = Some(&list);
+        for (c0, viscosity, diffusion) in [
+            (20.0, 1e-3, Diffusion::Fourtakas),
+            (200.0, 0.0, Diffusion::Fourtakas),
+            (20.0, 0.0, Diffusion::Molteni),
+            (20.0, 0.0, Diffusion::None),
+        ] {
+            let mut gravity = Vector::zero();
+            gravity[D - 1] = -9.81;
+            let phys = Physics {
+                eos: Tait::new(1000.0, c0, 7.0),
+                gravity,
+                h: 1.3 * dx,
+                dx,
+                viscosity,
+                wall_pressure: WallPressure::NoTension,
+            };
+            let params = Params {
+                diffusion,
+                ..Params::default()
+            };
+            let forces = Forces::new(&fluid, &boundary, params, &phys);
+            let lanes = gather_vec(&nb, &forces);
+            let pairs = gather_vec(&nb, &PerPair(Forces::new(&fluid, &boundary, params, &phys)));
+            for (a, b) in lanes.iter().zip(&pairs) {
+                for c in 0..D {
+                    assert_eq!(a.acc[c].to_bits(), b.acc[c].to_bits(), "{diffusion:?}");
+                }
+                assert_eq!(a.drho.to_bits(), b.drho.to_bits(), "{diffusion:?}");
+            }
+            assert!(pairs.iter().any(|r| r.drho.abs() > 0.0));
+        }
+    }
+
+    #[test]
+    fn lane_sweep_is_bitwise_the_pair_sweep_2d() {
+        lanes_match_pairs::<2>(17);
+    }
+
+    #[test]
+    fn lane_sweep_is_bitwise_the_pair_sweep_3d() {
+        lanes_match_pairs::<3>(7);
     }
 }

@@ -27,7 +27,7 @@ pub mod shifting;
 use crate::boundary::PairState;
 use crate::eos::Tait;
 use crate::kernel::Kernel;
-use crate::math::{Real, Vector};
+use crate::math::{Real, Scalar, Vector};
 use crate::pairloop::{gather, wall_loads, Neighbourhood, Pair};
 use crate::particles::{Boundary, Fluid};
 use serde::{Deserialize, Serialize};
@@ -64,15 +64,15 @@ pub struct Physics<const D: usize> {
 /// (SCHEME.md section 7):
 /// `sum_j m_j (mu_i + mu_j)/(rho_i rho_j) (x_ij . grad_i W_ij)/(r^2 + 0.01 h^2) (u_i - u_j)`.
 #[inline(always)]
-pub fn viscous_acceleration<const D: usize>(
-    si: &PairState<D>,
-    sj: &PairState<D>,
-    pair: &Pair<D>,
+pub fn viscous_acceleration<const D: usize, T: Scalar>(
+    si: &PairState<D, T>,
+    sj: &PairState<D, T>,
+    pair: &Pair<D, T>,
     phys: &Physics<D>,
-) -> Vector<D> {
+) -> Vector<D, T> {
     let xdotgrad = pair.dw * pair.r * pair.r;
-    let coef = sj.m * 2.0 * phys.viscosity / (si.rho * sj.rho) * xdotgrad
-        / (pair.r * pair.r + 0.01 * phys.h * phys.h);
+    let coef = sj.m * T::splat(2.0) * T::splat(phys.viscosity) / (si.rho * sj.rho) * xdotgrad
+        / (pair.r * pair.r + T::splat(0.01 * phys.h * phys.h));
     (si.v - sj.v) * coef
 }
 
