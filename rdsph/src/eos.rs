@@ -94,9 +94,11 @@ impl Tait {
         let mut e = T::splat(self.rho0)
             * x
             * (T::splat(1.0 / 7.0) + x * (T::splat(-3.0 / 49.0) + x * T::splat(13.0 / 343.0)));
-        for ((e, &x), &dp) in e.lanes_mut().iter_mut().zip(x.lanes()).zip(dp.lanes()) {
-            if !(self.gamma == 7.0 && x.abs() < 1e-3) {
-                *e = self.density(dp) - self.rho0;
+        if self.gamma != 7.0 || x.any(|x| x.abs() >= 1e-3 || x.is_nan()) {
+            for ((e, &x), &dp) in e.lanes_mut().iter_mut().zip(x.lanes()).zip(dp.lanes()) {
+                if !(self.gamma == 7.0 && x.abs() < 1e-3) {
+                    *e = self.density(dp) - self.rho0;
+                }
             }
         }
         e
@@ -114,13 +116,23 @@ impl Tait {
 
     /// [`Tait::density_from`] given `inv_pb = 1/(p_i + B)` (1/Pa), for callers that get
     /// it from a division they share.
+    ///
+    /// Lane by lane for `T = Lanes`, as [`Tait::density_excess`].
     #[inline(always)]
-    pub fn density_from_inv(&self, rho_i: Real, p_i: Real, p: Real, inv_pb: Real) -> Real {
+    pub fn density_from_inv<T: Scalar>(&self, rho_i: T, p_i: T, p: T, inv_pb: T) -> T {
         let y = (p - p_i) * inv_pb;
-        if self.gamma == 7.0 && y.abs() < 1e-3 {
-            return rho_i * (1.0 + y * (1.0 / 7.0 + y * (-3.0 / 49.0 + y * (13.0 / 343.0))));
+        let mut rho = rho_i
+            * (T::splat(1.0)
+                + y * (T::splat(1.0 / 7.0)
+                    + y * (T::splat(-3.0 / 49.0) + y * T::splat(13.0 / 343.0))));
+        if self.gamma != 7.0 || y.any(|y| y.abs() >= 1e-3 || y.is_nan()) {
+            for ((rho, &y), &p) in rho.lanes_mut().iter_mut().zip(y.lanes()).zip(p.lanes()) {
+                if !(self.gamma == 7.0 && y.abs() < 1e-3) {
+                    *rho = self.density(p);
+                }
+            }
         }
-        self.density(p)
+        rho
     }
 
     /// Local speed of sound `sqrt(dp/drho)` (m/s).

@@ -220,10 +220,15 @@ pub trait Scalar:
     fn sqrt(self) -> Self;
     /// `Real::min` lane by lane.
     fn min(self, o: Self) -> Self;
+    /// `Real::max` lane by lane.
+    fn max(self, o: Self) -> Self;
     /// `Real::abs` lane by lane.
     fn abs(self) -> Self;
     /// `yes` where `a < b`, `no` elsewhere, lane by lane (a branch-free select).
     fn select_lt(a: Self, b: Self, yes: Self, no: Self) -> Self;
+    /// Whether `f` holds in any lane (without a branch per lane: the common "no lane
+    /// needs the rare path" test of the pair functions).
+    fn any(self, f: impl Fn(Real) -> bool) -> bool;
     /// The lanes, in order.
     fn lanes(&self) -> &[Real];
     /// The lanes, in order, to fix some up one by one (a rare branch of a pair function).
@@ -245,6 +250,10 @@ impl Scalar for Real {
         Real::min(self, o)
     }
     #[inline(always)]
+    fn max(self, o: Self) -> Self {
+        Real::max(self, o)
+    }
+    #[inline(always)]
     fn abs(self) -> Self {
         Real::abs(self)
     }
@@ -255,6 +264,10 @@ impl Scalar for Real {
         } else {
             no
         }
+    }
+    #[inline(always)]
+    fn any(self, f: impl Fn(Real) -> bool) -> bool {
+        f(self)
     }
     #[inline(always)]
     fn lanes(&self) -> &[Real] {
@@ -347,6 +360,10 @@ impl Scalar for Lanes {
         self.zip(o, Real::min)
     }
     #[inline(always)]
+    fn max(self, o: Self) -> Self {
+        self.zip(o, Real::max)
+    }
+    #[inline(always)]
     fn abs(self) -> Self {
         self.map(Real::abs)
     }
@@ -359,6 +376,10 @@ impl Scalar for Lanes {
                 no.0[k]
             }
         }))
+    }
+    #[inline(always)]
+    fn any(self, f: impl Fn(Real) -> bool) -> bool {
+        self.0.iter().fold(false, |a, &x| a | f(x))
     }
     #[inline(always)]
     fn lanes(&self) -> &[Real] {
@@ -415,6 +436,11 @@ impl<const D: usize> Matrix<D> {
             }
         }
         r
+    }
+    /// The rows as vectors.
+    #[inline(always)]
+    pub fn rows(&self) -> [Vector<D>; D] {
+        self.0.map(Vector)
     }
     /// Row `a` as a vector.
     #[inline(always)]

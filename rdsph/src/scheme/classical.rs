@@ -207,126 +207,30 @@ impl<const D: usize> Interaction<D> for Forces<'_, D> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::boundary::WallPressure;
     use crate::eos::Tait;
-    use crate::kernel::{Kernel, WendlandC2};
-    use crate::neighbours::{CellGrid, NeighbourList};
-    use crate::pairloop::{gather_vec, Neighbourhood};
-    use crate::particles::Slip;
-
-    /// [`Forces`] without its lane form: the driver calls the per-pair path.
-    struct PerPair<'a, const D: usize>(Forces<'a, D>);
-
-    impl<const D: usize> Interaction<D> for PerPair<'_, D> {
-        type Acc = Sums<D>;
-        type Out = Rate<D>;
-        fn init(&self, i: usize) -> Sums<D> {
-            self.0.init(i)
-        }
-        fn fluid(&self, i: usize, j: usize, pair: &Pair<D>, acc: &mut Sums<D>) {
-            self.0.fluid(i, j, pair, acc)
-        }
-        fn wall(&self, i: usize, w: usize, pair: &Pair<D>, acc: &mut Sums<D>) {
-            self.0.wall(i, w, pair, acc)
-        }
-        fn finish(&self, i: usize, acc: Sums<D>) -> Rate<D> {
-            self.0.finish(i, acc)
-        }
-    }
-
-    /// A jittered block of fluid with random velocities and densities over a wall row,
-    /// hashed so that every neighbour count (and so every lane remainder) occurs.
-    fn block<const D: usize>(n: usize, dx: Real) -> (Fluid<D>, Boundary<D>) {
-        let hash = |k: usize, s: usize| {
-            let z = (k as u64)
-                .wrapping_mul(0x9E37_79B9_7F4A_7C15)
-                .wrapping_add(s as u64)
-                .wrapping_mul(0xBF58_476D_1CE4_E5B9);
-            ((z >> 11) as Real / (1u64 << 53) as Real) - 0.5
-        };
-        let mut fluid = Fluid::default();
-        for k in 0..n.pow(D as u32) {
-            let mut x = Vector::<D>::zero();
-            let mut rest = k;
-            for c in 0..D {
-                x[c] = ((rest % n) as Real + 0.3 * hash(k, c)) * dx;
-                rest /= n;
-            }
-            let v = Vector(std::array::from_fn(|c| hash(k, 10 + c)));
-            let rho = 1000.0 * (1.0 + 0.01 * hash(k, 20));
-            fluid.push(x, v, rho, 300.0 * hash(k, 21), 1000.0 * dx.powi(D as i32));
-        }
-        let mut boundary = Boundary::default();
-        for k in 0..n {
-            let mut x = Vector::<D>::zero();
-            x[0] = k as Real * dx;
-            x[D - 1] = -0.5 * dx;
-            boundary.x.push(x);
-            let mut normal = Vector::zero();
-            normal[D - 1] = 1.0;
-            boundary.normal.push(normal);
-            boundary.v.push(Vector::zero());
-            boundary.a.push(Vector::zero());
-            boundary.volume.push(dx.powi(D as i32));
-            boundary.group.push(0);
-            boundary
-                .slip
-                .push(if k % 2 == 0 { Slip::Free } else { Slip::NoSlip });
-        }
-        (fluid, boundary)
-    }
+    use crate::scheme::lanes_check::{assert_lanes_match, block, Setup};
 
     /// The lane (SIMD) form of the sweep gives bitwise the per-pair form, with every
     /// option of the pair function on, in 2-D and 3-D. `c0 = 20 m/s` puts most Fourtakas
     /// terms outside the EOS series' range and `c0 = 200 m/s` inside it, so both branches
     /// of `density_excess` are mixed within lanes.
     fn lanes_match_pairs<const D: usize>(n: usize) {
-        let dx = 0.01;
-        let (fluid, boundary) = block::<D>(n, dx);
-        let kernel = WendlandC2::<D>::new(1.3 * dx);
-        let fluid_grid = CellGrid::build(&fluid.x, kernel.support());
-        let wall_grid = CellGrid::build(&boundary.x, kernel.support());
-        let mut nb = Neighbourhood {
-            kernel,
-            fluid_x: &fluid.x,
-            fluid_grid: &fluid_grid,
-            wall_x: &boundary.x,
-            wall_grid: &wall_grid,
-            list: None,
-        };
-        let mut list = NeighbourList::default();
-        nb.list_into(&mut list);
-        nb.list = Some(&list);
+        let (fluid, boundary) = block::<D>(n, 0.01, false);
+        let setup = Setup::new(&fluid, &boundary);
         for (c0, viscosity, diffusion) in [
             (20.0, 1e-3, Diffusion::Fourtakas),
             (200.0, 0.0, Diffusion::Fourtakas),
             (20.0, 0.0, Diffusion::Molteni),
             (20.0, 0.0, Diffusion::None),
         ] {
-            let mut gravity = Vector::zero();
-            gravity[D - 1] = -9.81;
-            let phys = Physics {
-                eos: Tait::new(1000.0, c0, 7.0),
-                gravity,
-                h: 1.3 * dx,
-                dx,
-                viscosity,
-                wall_pressure: WallPressure::NoTension,
-            };
+            let mut phys = setup.phys(viscosity);
+            phys.eos = Tait::new(1000.0, c0, 7.0);
             let params = Params {
                 diffusion,
                 ..Params::default()
             };
             let forces = Forces::new(&fluid, &boundary, params, &phys);
-            let lanes = gather_vec(&nb, &forces);
-            let pairs = gather_vec(&nb, &PerPair(Forces::new(&fluid, &boundary, params, &phys)));
-            for (a, b) in lanes.iter().zip(&pairs) {
-                for c in 0..D {
-                    assert_eq!(a.acc[c].to_bits(), b.acc[c].to_bits(), "{diffusion:?}");
-                }
-                assert_eq!(a.drho.to_bits(), b.drho.to_bits(), "{diffusion:?}");
-            }
-            assert!(pairs.iter().any(|r| r.drho.abs() > 0.0));
+            assert_lanes_match(&setup.neighbourhood(), &forces);
         }
     }
 

@@ -15,7 +15,7 @@
 
 use super::Physics;
 use crate::boundary::{mirror, PairState};
-use crate::math::{Matrix, Real, Vector};
+use crate::math::{Lanes, Matrix, Real, Vector, LANES};
 use crate::pairloop::{Interaction, Pair};
 use crate::particles::{Boundary, Fluid};
 
@@ -42,6 +42,50 @@ impl<const D: usize> Gradients<D> {
     /// `div u` (1/s).
     pub fn div_u(&self) -> Real {
         (0..D).map(|a| self.u.0[a][a]).sum()
+    }
+}
+
+/// The gradients the MUSCL reconstruction reads, `grad p` and the rows of `grad u`, of one
+/// particle (`T = Real`) or of several in lanes (`T = Lanes`).
+#[derive(Clone, Copy, Debug)]
+pub struct Slopes<const D: usize, T = Real> {
+    /// `grad p` (Pa/m).
+    pub p: Vector<D, T>,
+    /// Row `a` is `grad u_a` (1/s).
+    pub u: [Vector<D, T>; D],
+}
+
+impl<const D: usize> Slopes<D> {
+    /// The slopes of `g`.
+    #[inline(always)]
+    pub fn of(g: &Gradients<D>) -> Self {
+        Slopes {
+            p: g.p,
+            u: g.u.rows(),
+        }
+    }
+}
+
+impl<const D: usize> Slopes<D, Lanes> {
+    /// The slopes of particles `js`, one per lane.
+    #[inline(always)]
+    pub fn of_particles(g: &[Gradients<D>], js: &[usize; LANES]) -> Self {
+        Slopes {
+            p: Vector(std::array::from_fn(|c| Lanes::from_fn(|k| g[js[k]].p[c]))),
+            u: std::array::from_fn(|a| {
+                Vector(std::array::from_fn(|c| {
+                    Lanes::from_fn(|k| g[js[k]].u.0[a][c])
+                }))
+            }),
+        }
+    }
+    /// The one particle's slopes `s` in every lane.
+    #[inline(always)]
+    pub fn splat(s: &Slopes<D>) -> Self {
+        Slopes {
+            p: Vector::lift(&s.p),
+            u: s.u.map(|row| Vector::lift(&row)),
+        }
     }
 }
 

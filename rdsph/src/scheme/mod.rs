@@ -217,3 +217,155 @@ impl Scheme {
         }
     }
 }
+
+/// Test support: checks that an interaction's lane form gives bitwise its per-pair form.
+#[cfg(test)]
+pub(crate) mod lanes_check {
+    use super::{Physics, Rate};
+    use crate::boundary::WallPressure;
+    use crate::eos::Tait;
+    use crate::kernel::{Kernel, WendlandC2};
+    use crate::math::{Real, Vector};
+    use crate::neighbours::{CellGrid, NeighbourList};
+    use crate::pairloop::{gather_vec, Interaction, Neighbourhood, Pair};
+    use crate::particles::{Boundary, Fluid, Slip};
+
+    /// `I` without its lane form: the driver calls the per-pair path.
+    struct PerPair<'a, I>(&'a I);
+
+    impl<const D: usize, I: Interaction<D>> Interaction<D> for PerPair<'_, I> {
+        type Acc = I::Acc;
+        type Out = I::Out;
+        fn init(&self, i: usize) -> I::Acc {
+            self.0.init(i)
+        }
+        fn fluid(&self, i: usize, j: usize, pair: &Pair<D>, acc: &mut I::Acc) {
+            self.0.fluid(i, j, pair, acc)
+        }
+        fn wall(&self, i: usize, w: usize, pair: &Pair<D>, acc: &mut I::Acc) {
+            self.0.wall(i, w, pair, acc)
+        }
+        fn finish(&self, i: usize, acc: I::Acc) -> I::Out {
+            self.0.finish(i, acc)
+        }
+    }
+
+    /// A jittered block of fluid with random velocities and densities over a wall row,
+    /// (random `psi` too when `psi`), hashed so that every neighbour count (and so every lane remainder) occurs.
+    pub fn block<const D: usize>(n: usize, dx: Real, psi: bool) -> (Fluid<D>, Boundary<D>) {
+        let hash = |k: usize, s: usize| {
+            let z = (k as u64)
+                .wrapping_mul(0x9E37_79B9_7F4A_7C15)
+                .wrapping_add(s as u64)
+                .wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            ((z >> 11) as Real / (1u64 << 53) as Real) - 0.5
+        };
+        let mut fluid = Fluid::default();
+        for k in 0..n.pow(D as u32) {
+            let mut x = Vector::<D>::zero();
+            let mut rest = k;
+            for c in 0..D {
+                x[c] = ((rest % n) as Real + 0.3 * hash(k, c)) * dx;
+                rest /= n;
+            }
+            let v = Vector(std::array::from_fn(|c| hash(k, 10 + c)));
+            let rho = 1000.0 * (1.0 + 0.01 * hash(k, 20));
+            fluid.push(x, v, rho, 300.0 * hash(k, 21), 1000.0 * dx.powi(D as i32));
+            if psi {
+                *fluid.psi.last_mut().unwrap() = 50.0 * hash(k, 22);
+            }
+        }
+        let mut boundary = Boundary::default();
+        for k in 0..n {
+            let mut x = Vector::<D>::zero();
+            x[0] = k as Real * dx;
+            x[D - 1] = -0.5 * dx;
+            boundary.x.push(x);
+            let mut normal = Vector::zero();
+            normal[D - 1] = 1.0;
+            boundary.normal.push(normal);
+            boundary.v.push(Vector::zero());
+            boundary.a.push(Vector::zero());
+            boundary.volume.push(dx.powi(D as i32));
+            boundary.group.push(0);
+            boundary
+                .slip
+                .push(if k % 2 == 0 { Slip::Free } else { Slip::NoSlip });
+        }
+        (fluid, boundary)
+    }
+
+    /// Grids and neighbour lists of a block, with the kernel (h = 1.3 dx).
+    pub struct Setup<'a, const D: usize> {
+        fluid: &'a Fluid<D>,
+        boundary: &'a Boundary<D>,
+        kernel: WendlandC2<D>,
+        grids: (CellGrid<D>, CellGrid<D>),
+        list: NeighbourList,
+    }
+
+    impl<'a, const D: usize> Setup<'a, D> {
+        pub fn new(fluid: &'a Fluid<D>, boundary: &'a Boundary<D>) -> Self {
+            let kernel = WendlandC2::<D>::new(1.3 * 0.01);
+            let grids = (
+                CellGrid::build(&fluid.x, kernel.support()),
+                CellGrid::build(&boundary.x, kernel.support()),
+            );
+            let mut setup = Setup {
+                fluid,
+                boundary,
+                kernel,
+                grids,
+                list: NeighbourList::default(),
+            };
+            let mut list = NeighbourList::default();
+            setup.neighbourhood().list_into(&mut list);
+            setup.list = list;
+            setup
+        }
+        /// The neighbourhood, with the lists once they are built.
+        pub fn neighbourhood(&self) -> Neighbourhood<'_, D, WendlandC2<D>> {
+            Neighbourhood {
+                kernel: self.kernel,
+                fluid_x: &self.fluid.x,
+                fluid_grid: &self.grids.0,
+                wall_x: &self.boundary.x,
+                wall_grid: &self.grids.1,
+                list: (!self.list.is_empty()).then_some(&self.list),
+            }
+        }
+        /// Water (`c0 = 20 m/s`), gravity along the last axis, dynamic viscosity
+        /// `viscosity`.
+        pub fn phys(&self, viscosity: Real) -> Physics<D> {
+            let mut gravity = Vector::zero();
+            gravity[D - 1] = -9.81;
+            Physics {
+                eos: Tait::new(1000.0, 20.0, 7.0),
+                gravity,
+                h: self.kernel.h(),
+                dx: 0.01,
+                viscosity,
+                wall_pressure: WallPressure::NoTension,
+            }
+        }
+    }
+
+    /// Asserts that the lane form of `inter` (it must have one) gives bitwise the rates
+    /// of its per-pair form over the lists of `nb`, and that these are not all zero.
+    pub fn assert_lanes_match<const D: usize, I: Interaction<D, Out = Rate<D>>>(
+        nb: &Neighbourhood<'_, D, WendlandC2<D>>,
+        inter: &I,
+    ) {
+        assert!(I::LANES && nb.list.is_some());
+        let lanes = gather_vec(nb, inter);
+        let pairs = gather_vec(nb, &PerPair(inter));
+        for (a, b) in lanes.iter().zip(&pairs) {
+            for c in 0..D {
+                assert_eq!(a.acc[c].to_bits(), b.acc[c].to_bits());
+            }
+            assert_eq!(a.drho.to_bits(), b.drho.to_bits());
+            assert_eq!(a.dpsi.to_bits(), b.dpsi.to_bits());
+        }
+        assert!(pairs.iter().any(|r| r.drho.abs() > 0.0));
+    }
+}

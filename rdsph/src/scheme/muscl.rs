@@ -21,7 +21,7 @@
 //! `e . (grad u) x_ji`. Densities are rebuilt from the reconstructed pressures with the
 //! inverse EOS ([`crate::eos::Tait::density`]). Wall pairs are not reconstructed.
 
-use crate::math::{Matrix, Real, Vector};
+use crate::math::{Real, Scalar, Vector};
 
 /// Van Leer's limited average of two slopes: `2ab/(a+b)` when `ab > 0`, else 0.
 #[inline(always)]
@@ -42,42 +42,53 @@ pub fn vanleer(a: Real, b: Real) -> Real {
 /// branch. Swapping
 /// `i` and `j` flips the signs of `delta`, `a_i`, `a_j` and swaps the two denominators, so
 /// the states of the pair seen from `j` are bitwise the swapped ones, as with [`vanleer`].
+///
+/// Written once for one pair (`T = Real`) and for lanes of pairs (`T = Lanes`); the rare
+/// underflow fall-back is taken lane by lane.
 #[inline(always)]
-pub fn reconstruct<const D: usize>(
-    phi_i: Real,
-    phi_j: Real,
-    grad_i: &Vector<D>,
-    grad_j: &Vector<D>,
-    x_ji: &Vector<D>,
-) -> (Real, Real) {
+pub fn reconstruct<const D: usize, T: Scalar>(
+    phi_i: T,
+    phi_j: T,
+    grad_i: &Vector<D, T>,
+    grad_j: &Vector<D, T>,
+    x_ji: &Vector<D, T>,
+) -> (T, T) {
     let delta = phi_j - phi_i;
     let a_i = grad_i.dot(x_ji);
     let a_j = grad_j.dot(x_ji);
-    let ok_i = a_i * delta > 0.0;
-    let ok_j = a_j * delta > 0.0;
-    let d_i = if ok_i { a_i + delta } else { 1.0 };
-    let d_j = if ok_j { a_j + delta } else { 1.0 };
+    let (ai_delta, aj_delta) = (a_i * delta, a_j * delta);
+    // the limiter's switch, `a delta > 0`, as selects
+    let one = T::splat(1.0);
+    let d_i = T::select_lt(T::ZERO, ai_delta, a_i + delta, one);
+    let d_j = T::select_lt(T::ZERO, aj_delta, a_j + delta, one);
     let prod = d_i * d_j;
-    if prod.abs() < 1e-280 {
-        // slopes so small that the shared denominator would underflow
-        return (
-            phi_i + 0.5 * vanleer(a_i, delta),
-            phi_j - 0.5 * vanleer(a_j, delta),
-        );
+    let inv = one / prod;
+    let s_i = T::select_lt(T::ZERO, ai_delta, ai_delta * d_j * inv, T::ZERO);
+    let s_j = T::select_lt(T::ZERO, aj_delta, aj_delta * d_i * inv, T::ZERO);
+    let (mut l, mut r) = (phi_i + s_i, phi_j - s_j);
+    if prod.any(|prod| prod.abs() < 1e-280) {
+        for (k, &prod) in prod.lanes().iter().enumerate() {
+            if prod.abs() < 1e-280 {
+                // slopes so small that the shared denominator would underflow
+                let (a_i, a_j, delta) = (a_i.lanes()[k], a_j.lanes()[k], delta.lanes()[k]);
+                l.lanes_mut()[k] = phi_i.lanes()[k] + 0.5 * vanleer(a_i, delta);
+                r.lanes_mut()[k] = phi_j.lanes()[k] - 0.5 * vanleer(a_j, delta);
+            }
+        }
     }
-    let inv = 1.0 / prod;
-    let s_i = if ok_i { a_i * delta * d_j * inv } else { 0.0 };
-    let s_j = if ok_j { a_j * delta * d_i * inv } else { 0.0 };
-    (phi_i + s_i, phi_j - s_j)
+    (l, r)
 }
 
-/// Gradient of the normal velocity `u . e` from the velocity gradient `grad_u` (row `a` is
-/// `grad u_a`, 1/s): `(grad u)^T e` (1/s).
+/// Gradient of the normal velocity `u . e` from the velocity gradient `grad_u` given by
+/// its rows (row `a` is `grad u_a`, 1/s): `(grad u)^T e` (1/s).
 #[inline(always)]
-pub fn normal_velocity_gradient<const D: usize>(grad_u: &Matrix<D>, e: &Vector<D>) -> Vector<D> {
+pub fn normal_velocity_gradient<const D: usize, T: Scalar>(
+    grad_u: &[Vector<D, T>; D],
+    e: &Vector<D, T>,
+) -> Vector<D, T> {
     let mut g = Vector::zero();
     for a in 0..D {
-        g += grad_u.row(a) * e[a];
+        g += grad_u[a] * e[a];
     }
     g
 }
@@ -85,6 +96,7 @@ pub fn normal_velocity_gradient<const D: usize>(grad_u: &Matrix<D>, e: &Vector<D
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::math::Matrix;
 
     #[test]
     fn vanleer_is_symmetric_odd_and_limits() {
@@ -149,7 +161,7 @@ mod tests {
         let b = Vector([0.2, -0.1]);
         let u = |x: &Vector<2>| a.mul_vec(x) + b;
         let e = xji.normalized();
-        let g = normal_velocity_gradient(&a, &e);
+        let g = normal_velocity_gradient(&a.rows(), &e);
         let (ul, ur) = reconstruct(u(&xi).dot(&e), u(&xj).dot(&e), &g, &g, &xji);
         assert!((ul - u(&mid).dot(&e)).abs() < 1e-14);
         assert!((ur - u(&mid).dot(&e)).abs() < 1e-14);

@@ -23,13 +23,13 @@
 //! grad_i W_ij` is antisymmetric because `P*(i, j) = P*(j, i)`; the MUSCL states of the pair
 //! seen from `j` are exactly the swapped ones, so this holds bitwise.
 
-use super::gradient::Gradients;
+use super::gradient::{Gradients, Slopes};
 use super::muscl::{normal_velocity_gradient, reconstruct};
 use super::riemann::{intermediate_velocity_with, star_with, Beta, Side};
 use super::{viscous_acceleration, Physics, Rate};
 use crate::boundary::{mirror, PairState};
 use crate::eos::Tait;
-use crate::math::{Real, Vector};
+use crate::math::{Lanes, Real, Scalar, Vector, LANES};
 use crate::pairloop::{Interaction, Pair};
 use crate::particles::{Boundary, Fluid};
 use serde::{Deserialize, Serialize};
@@ -92,11 +92,11 @@ impl Cleaning {
 /// Left and right Riemann states of a pair without reconstruction: the raw values of `si`
 /// and `sj` (a fluid neighbour or a mirrored wall state), normal velocities along `e`.
 #[inline(always)]
-pub fn first_order_sides<const D: usize>(
-    si: &PairState<D>,
-    sj: &PairState<D>,
-    e: &Vector<D>,
-) -> (Side, Side) {
+pub fn first_order_sides<const D: usize, T: Scalar>(
+    si: &PairState<D, T>,
+    sj: &PairState<D, T>,
+    e: &Vector<D, T>,
+) -> (Side<T>, Side<T>) {
     (
         Side {
             rho: si.rho,
@@ -115,15 +115,15 @@ pub fn first_order_sides<const D: usize>(
 /// section 5) of `p` and `u . e` from the corrected gradients `gi`, `gj`; `x_ji = x_j - x_i`
 /// (m). Densities are the inverse EOS of the reconstructed pressures.
 #[inline(always)]
-pub fn muscl_sides<const D: usize>(
-    si: &PairState<D>,
-    sj: &PairState<D>,
-    gi: &Gradients<D>,
-    gj: &Gradients<D>,
-    e: &Vector<D>,
-    x_ji: &Vector<D>,
+pub fn muscl_sides<const D: usize, T: Scalar>(
+    si: &PairState<D, T>,
+    sj: &PairState<D, T>,
+    gi: &Slopes<D, T>,
+    gj: &Slopes<D, T>,
+    e: &Vector<D, T>,
+    x_ji: &Vector<D, T>,
     eos: &Tait,
-) -> (Side, Side) {
+) -> (Side<T>, Side<T>) {
     let (p_l, p_r) = reconstruct(si.p, sj.p, &gi.p, &gj.p, x_ji);
     let (u_l, u_r) = reconstruct(
         si.v.dot(e),
@@ -133,8 +133,8 @@ pub fn muscl_sides<const D: usize>(
         x_ji,
     );
     // 1/(p_i + B) and 1/(p_j + B) from one (pair-symmetric) division
-    let (b_i, b_j) = (si.p + eos.b, sj.p + eos.b);
-    let inv = 1.0 / (b_i * b_j);
+    let (b_i, b_j) = (si.p + T::splat(eos.b), sj.p + T::splat(eos.b));
+    let inv = T::splat(1.0) / (b_i * b_j);
     (
         Side {
             rho: eos.density_from_inv(si.rho, si.p, p_l, b_j * inv),
@@ -149,14 +149,14 @@ pub fn muscl_sides<const D: usize>(
     )
 }
 
-/// Contributions of one pair to particle `i`'s sums.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct PairTerms<const D: usize> {
+/// Contributions of one pair (or, `T = Lanes`, of several) to particle `i`'s sums.
+#[derive(Clone, Copy, Debug)]
+pub struct PairTerms<const D: usize, T = Real> {
     /// `du_i/dt` (m/s^2): pressure, cleaning and viscous terms.
-    pub acc: Vector<D>,
+    pub acc: Vector<D, T>,
     /// `2 V_j (u_i - U*) . grad_i W_ij` (1/s), about `-div u`; times `rho_i` it is the
     /// continuity term, times `rho_i c0^2` the source of `psi`.
-    pub div: Real,
+    pub div: T,
 }
 
 /// Pair terms of the R-div(u) scheme for particle `i` (state `si`) and neighbour `sj` (a
@@ -174,31 +174,31 @@ pub struct PairTerms<const D: usize> {
 /// ([`super::riemann::star_balanced`]).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-pub fn pair_terms<const D: usize>(
-    si: &PairState<D>,
-    sj: &PairState<D>,
-    l: &Side,
-    r: &Side,
-    dp_eq: Real,
-    e: &Vector<D>,
-    pair: &Pair<D>,
+pub fn pair_terms<const D: usize, T: Scalar>(
+    si: &PairState<D, T>,
+    sj: &PairState<D, T>,
+    l: &Side<T>,
+    r: &Side<T>,
+    dp_eq: T,
+    e: &Vector<D, T>,
+    pair: &Pair<D, T>,
     beta: Beta,
     cleaning: bool,
     phys: &Physics<D>,
-) -> PairTerms<D> {
+) -> PairTerms<D, T> {
     // the pair's three reciprocals, 1/(rho_L + rho_R), 1/(rho_i + rho_j) and
     // 1/(rho_i rho_j), from one division of a product that is the same seen from i or j
     let s_lr = l.rho + r.rho;
     let s_ij = si.rho + sj.rho;
     let p_ij = si.rho * sj.rho;
-    let inv_all = 1.0 / (s_lr * s_ij * p_ij);
+    let inv_all = T::splat(1.0) / (s_lr * s_ij * p_ij);
     let inv_lr = s_ij * p_ij * inv_all;
     let inv_ij = s_lr * p_ij * inv_all;
     let inv_rr = s_lr * s_ij * inv_all;
     let (u_star, p_star) = star_with(l, r, inv_lr, phys.eos.c0, beta, dp_eq);
     let u_int = intermediate_velocity_with(si.rho, &si.v, sj.rho, &sj.v, inv_ij, e, u_star);
     let vj = sj.m * si.rho * inv_rr; // m_j / rho_j
-    let mut coef = 2.0 * p_star;
+    let mut coef = T::splat(2.0) * p_star;
     if cleaning {
         coef += si.psi + sj.psi;
     }
@@ -209,7 +209,7 @@ pub fn pair_terms<const D: usize>(
     }
     PairTerms {
         acc,
-        div: 2.0 * vj * (si.v - u_int).dot(&pair.grad),
+        div: T::splat(2.0) * vj * (si.v - u_int).dot(&pair.grad),
     }
 }
 
@@ -259,9 +259,12 @@ impl<const D: usize> Forces<'_, D> {
     }
 }
 
-/// Accumulator of the force sweep: particle `i`'s own state (loaded once) and its sums.
+/// Accumulator of the force sweep: particle `i`'s own state and slopes (loaded once, also
+/// in every lane) and its sums.
 pub struct Sums<const D: usize> {
     si: PairState<D>,
+    si_lanes: PairState<D, Lanes>,
+    slopes_lanes: Option<Slopes<D, Lanes>>,
     terms: PairTerms<D>,
 }
 
@@ -270,9 +273,15 @@ impl<const D: usize> Interaction<D> for Forces<'_, D> {
     type Out = Rate<D>;
     #[inline(always)]
     fn init(&self, i: usize) -> Sums<D> {
+        let si = PairState::of_fluid(self.fluid, i);
         Sums {
-            si: PairState::of_fluid(self.fluid, i),
-            terms: PairTerms::default(),
+            si,
+            si_lanes: PairState::splat(&si),
+            slopes_lanes: self.gradients.map(|g| Slopes::splat(&Slopes::of(&g[i]))),
+            terms: PairTerms {
+                acc: Vector::zero(),
+                div: 0.0,
+            },
         }
     }
     #[inline(always)]
@@ -286,7 +295,15 @@ impl<const D: usize> Interaction<D> for Forces<'_, D> {
         // states differ by the hydrostatic head rho0 g . (x_j - x_i)
         let (sides, dp_eq) = match self.gradients {
             Some(g) => (
-                muscl_sides(&si, &sj, &g[i], &g[j], &e, &x_ji, &self.phys.eos),
+                muscl_sides(
+                    &si,
+                    &sj,
+                    &Slopes::of(&g[i]),
+                    &Slopes::of(&g[j]),
+                    &e,
+                    &x_ji,
+                    &self.phys.eos,
+                ),
                 0.0,
             ),
             None => (
@@ -295,6 +312,57 @@ impl<const D: usize> Interaction<D> for Forces<'_, D> {
             ),
         };
         self.add(&si, &sj, sides, dp_eq, &e, pair, &mut acc.terms);
+    }
+    const LANES: bool = true;
+    /// [`Interaction::fluid`] for `LANES` neighbours at once, added in order: bitwise the
+    /// same sums.
+    #[inline(always)]
+    fn fluid_lanes(
+        &self,
+        _i: usize,
+        js: &[usize; LANES],
+        n: usize,
+        pair: &Pair<D, Lanes>,
+        acc: &mut Sums<D>,
+    ) {
+        let si = &acc.si_lanes;
+        let sj = PairState::of_fluids(self.fluid, js, self.cleaning.is_some());
+        let x_ji = -pair.xij;
+        let e = x_ji / pair.r;
+        let (sides, dp_eq) = match (self.gradients, &acc.slopes_lanes) {
+            (Some(g), Some(gi)) => (
+                muscl_sides(
+                    si,
+                    &sj,
+                    gi,
+                    &Slopes::of_particles(g, js),
+                    &e,
+                    &x_ji,
+                    &self.phys.eos,
+                ),
+                Lanes::ZERO,
+            ),
+            _ => (
+                first_order_sides(si, &sj, &e),
+                Lanes::splat(self.phys.eos.rho0) * Vector::lift(&self.phys.gravity).dot(&x_ji),
+            ),
+        };
+        let t = pair_terms(
+            si,
+            &sj,
+            &sides.0,
+            &sides.1,
+            dp_eq,
+            &e,
+            pair,
+            self.beta,
+            self.cleaning.is_some(),
+            self.phys,
+        );
+        for k in 0..n {
+            acc.terms.acc += t.acc.lane(k);
+            acc.terms.div += t.div.0[k];
+        }
     }
     #[inline(always)]
     fn wall(&self, i: usize, w: usize, pair: &Pair<D>, acc: &mut Sums<D>) {
@@ -391,7 +459,8 @@ mod tests {
     ) -> ((Real, Real), PairTerms<2>) {
         let x_ji = -pair.xij;
         let e = x_ji / pair.r;
-        let (l, r) = muscl_sides(sa, sb, ga, gb, &e, &x_ji, &phys.eos);
+        let (ga, gb) = (Slopes::of(ga), Slopes::of(gb));
+        let (l, r) = muscl_sides(sa, sb, &ga, &gb, &e, &x_ji, &phys.eos);
         let t = pair_terms(sa, sb, &l, &r, 0.0, &e, pair, beta, true, phys);
         (star(&l, &r, phys.eos.c0, beta), t)
     }
@@ -484,5 +553,49 @@ mod tests {
         };
         assert_eq!(c0.speed(4000.0, 1000.0, 20.0), 20.0);
         assert!((c.rate(2.0, 0.01) - 200.0).abs() < 1e-12);
+    }
+    /// The lane (SIMD) form of the force sweep gives bitwise the per-pair form: MUSCL and
+    /// first order, with and without cleaning, both `beta`, viscosity on and off, 2-D and
+    /// 3-D. `c0 = 20 m/s` with random pressures puts some MUSCL densities outside the EOS
+    /// series' range, so both of its branches are mixed within lanes.
+    fn lanes_match_pairs<const D: usize>(n: usize) {
+        use crate::pairloop::gather_vec;
+        use crate::scheme::gradient::GradientSweep;
+        use crate::scheme::lanes_check::{assert_lanes_match, block, Setup};
+        let (fluid, boundary) = block::<D>(n, 0.01, true);
+        let setup = Setup::new(&fluid, &boundary);
+        for (muscl, cleaning, beta, viscosity) in [
+            (true, true, Beta::Limited { eta: 3.0 }, 1e-3),
+            (true, false, Beta::Acoustic, 0.0),
+            (false, true, Beta::Limited { eta: 3.0 }, 0.0),
+            (false, false, Beta::Acoustic, 1e-3),
+        ] {
+            let phys = setup.phys(viscosity);
+            let sweep = GradientSweep {
+                fluid: &fluid,
+                boundary: &boundary,
+                phys: &phys,
+            };
+            let gradients = gather_vec(&setup.neighbourhood(), &sweep);
+            let forces = Forces {
+                fluid: &fluid,
+                boundary: &boundary,
+                gradients: muscl.then_some(&gradients[..]),
+                beta,
+                cleaning: cleaning.then(Cleaning::default),
+                phys: &phys,
+            };
+            assert_lanes_match(&setup.neighbourhood(), &forces);
+        }
+    }
+
+    #[test]
+    fn lane_sweep_is_bitwise_the_pair_sweep_2d() {
+        lanes_match_pairs::<2>(17);
+    }
+
+    #[test]
+    fn lane_sweep_is_bitwise_the_pair_sweep_3d() {
+        lanes_match_pairs::<3>(7);
     }
 }

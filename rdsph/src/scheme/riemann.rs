@@ -23,18 +23,19 @@
 //! `P* -> P*` and `U*` is unchanged. This symmetry is what makes the momentum equation of
 //! [`super::rdivu`] conserve momentum.
 
-use crate::math::{Real, Vector};
+use crate::math::{Real, Scalar, Vector};
 use serde::{Deserialize, Serialize};
 
-/// One side of the 1-D Riemann problem along `e`.
+/// One side of the 1-D Riemann problem along `e`, of one pair (`T = Real`) or of
+/// several in lanes (`T = Lanes`).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Side {
+pub struct Side<T = Real> {
     /// Density (kg/m^3).
-    pub rho: Real,
+    pub rho: T,
     /// Pressure (Pa).
-    pub p: Real,
+    pub p: T,
     /// Velocity along `e` (m/s).
-    pub u: Real,
+    pub u: T,
 }
 
 /// The dissipation speed `beta` of the solver (SCHEME.md section 3).
@@ -52,10 +53,10 @@ pub enum Beta {
 impl Beta {
     /// `beta` (m/s) for normal velocities `u_l`, `u_r` (m/s) and sound speed `c0` (m/s).
     #[inline(always)]
-    pub fn value(&self, u_l: Real, u_r: Real, c0: Real) -> Real {
+    pub fn value<T: Scalar>(&self, u_l: T, u_r: T, c0: Real) -> T {
         match *self {
-            Beta::Limited { eta } => (eta * (u_l - u_r).max(0.0)).min(c0),
-            Beta::Acoustic => c0,
+            Beta::Limited { eta } => (T::splat(eta) * (u_l - u_r).max(T::ZERO)).min(T::splat(c0)),
+            Beta::Acoustic => T::splat(c0),
         }
     }
 }
@@ -130,8 +131,15 @@ pub fn star_balanced(l: &Side, r: &Side, c0: Real, beta: Beta, dp_eq: Real) -> (
 /// [`star_balanced`] given `inv = 1/(rho_L + rho_R)`, for callers that get it from a
 /// division they share (the pair loops).
 #[inline(always)]
-pub fn star_with(l: &Side, r: &Side, inv: Real, c0: Real, beta: Beta, dp_eq: Real) -> (Real, Real) {
-    let inv_c0 = 1.0 / c0; // loop-invariant: hoisted out of the pair loops
+pub fn star_with<T: Scalar>(
+    l: &Side<T>,
+    r: &Side<T>,
+    inv: T,
+    c0: Real,
+    beta: Beta,
+    dp_eq: T,
+) -> (T, T) {
+    let inv_c0 = T::splat(1.0 / c0); // loop-invariant: hoisted out of the pair loops
     let u = (l.rho * l.u + r.rho * r.u) * inv + (l.p - r.p + dp_eq) * inv * inv_c0;
     let b = beta.value(l.u, r.u, c0);
     // grouped so that swapping the sides gives bitwise the same P*
@@ -157,15 +165,15 @@ pub fn intermediate_velocity<const D: usize>(
 /// [`intermediate_velocity`] given `inv = 1/(rho_i + rho_j)`, for callers that get it from
 /// a division they share (the pair loops).
 #[inline(always)]
-pub fn intermediate_velocity_with<const D: usize>(
-    rho_i: Real,
-    u_i: &Vector<D>,
-    rho_j: Real,
-    u_j: &Vector<D>,
-    inv: Real,
-    e: &Vector<D>,
-    u_star: Real,
-) -> Vector<D> {
+pub fn intermediate_velocity_with<const D: usize, T: Scalar>(
+    rho_i: T,
+    u_i: &Vector<D, T>,
+    rho_j: T,
+    u_j: &Vector<D, T>,
+    inv: T,
+    e: &Vector<D, T>,
+    u_star: T,
+) -> Vector<D, T> {
     let ubar = (*u_i * rho_i + *u_j * rho_j) * inv;
     ubar + *e * (u_star - ubar.dot(e))
 }
