@@ -15,7 +15,7 @@
 
 use super::Physics;
 use crate::boundary::{mirror, PairState};
-use crate::math::{Lanes, Matrix, Real, Vector, LANES};
+use crate::math::{Lanes, Matrix, Real, Scalar, Vector, LANES};
 use crate::pairloop::{Interaction, Pair};
 use crate::particles::{Boundary, Fluid};
 
@@ -106,25 +106,49 @@ pub struct GradientSweep<'a, const D: usize> {
     pub phys: &'a Physics<D>,
 }
 
-/// Accumulator: `M`, the raw pressure-gradient sum, the raw velocity-gradient sums.
+/// Accumulator: `M`, the raw pressure-gradient sum, the raw velocity-gradient sums, and
+/// particle `i`'s own state (also in every lane).
 #[derive(Clone, Copy, Debug)]
 pub struct GradAcc<const D: usize> {
     si: PairState<D>,
+    si_lanes: PairState<D, Lanes>,
     m: Matrix<D>,
     p: Vector<D>,
     u: Matrix<D>,
 }
 
+/// What one pair (or, `T = Lanes`, several) adds to the sums, with `g = V_j grad_i W_ij`:
+/// the rows of `g (x) (x_j - x_i)`, `g (p_j - p_i)` and the rows of `(u_j - u_i) (x) g`.
+type PairSums<const D: usize, T> = ([Vector<D, T>; D], Vector<D, T>, [Vector<D, T>; D]);
+
+#[inline(always)]
+fn pair_sums<const D: usize, T: Scalar>(
+    si: &PairState<D, T>,
+    sj: &PairState<D, T>,
+    pair: &Pair<D, T>,
+) -> PairSums<D, T> {
+    let g = pair.grad * (sj.m / sj.rho);
+    // (x_j - x_i) = -x_ij
+    let x_ji = -pair.xij;
+    let du = sj.v - si.v;
+    (
+        std::array::from_fn(|a| x_ji * g[a]),
+        g * (sj.p - si.p),
+        std::array::from_fn(|a| g * du[a]),
+    )
+}
+
 impl<const D: usize> GradAcc<D> {
+    /// Adds lane `k` of `s` (for `T = Real`, `k = 0`).
     #[inline(always)]
-    fn add(&mut self, si: &PairState<D>, sj: &PairState<D>, pair: &Pair<D>) {
-        let vj = sj.volume();
-        let g = pair.grad * vj;
-        // (x_j - x_i) = -x_ij
-        self.m += g.outer(&(-pair.xij));
-        self.p += g * (sj.p - si.p);
-        let du = sj.v - si.v;
-        self.u += du.outer(&g);
+    fn add<T: Scalar>(&mut self, s: &PairSums<D, T>, k: usize) {
+        for a in 0..D {
+            for b in 0..D {
+                self.m.0[a][b] += s.0[a][b].lanes()[k];
+                self.u.0[a][b] += s.2[a][b].lanes()[k];
+            }
+            self.p[a] += s.1[a].lanes()[k];
+        }
     }
 }
 
@@ -133,8 +157,10 @@ impl<const D: usize> Interaction<D> for GradientSweep<'_, D> {
     type Out = Gradients<D>;
     #[inline(always)]
     fn init(&self, i: usize) -> GradAcc<D> {
+        let si = PairState::of_fluid(self.fluid, i);
         GradAcc {
-            si: PairState::of_fluid(self.fluid, i),
+            si,
+            si_lanes: PairState::splat(&si),
             m: Matrix::zero(),
             p: Vector::zero(),
             u: Matrix::zero(),
@@ -142,15 +168,33 @@ impl<const D: usize> Interaction<D> for GradientSweep<'_, D> {
     }
     #[inline(always)]
     fn fluid(&self, _i: usize, j: usize, pair: &Pair<D>, acc: &mut GradAcc<D>) {
-        let si = acc.si;
         let sj = PairState::of_fluid(self.fluid, j);
-        acc.add(&si, &sj, pair);
+        let s = pair_sums(&acc.si, &sj, pair);
+        acc.add(&s, 0);
+    }
+    const LANES: bool = true;
+    /// [`Interaction::fluid`] for `LANES` neighbours at once, added in order: bitwise the
+    /// same sums.
+    #[inline(always)]
+    fn fluid_lanes(
+        &self,
+        _i: usize,
+        js: &[usize; LANES],
+        n: usize,
+        pair: &Pair<D, Lanes>,
+        acc: &mut GradAcc<D>,
+    ) {
+        let sj = PairState::of_fluids(self.fluid, js, false);
+        let s = pair_sums(&acc.si_lanes, &sj, pair);
+        for k in 0..n {
+            acc.add(&s, k);
+        }
     }
     #[inline(always)]
     fn wall(&self, i: usize, w: usize, pair: &Pair<D>, acc: &mut GradAcc<D>) {
-        let si = acc.si;
-        let sw = mirror(&si, &self.fluid.x[i], self.boundary, w, self.phys);
-        acc.add(&si, &sw, pair);
+        let sw = mirror(&acc.si, &self.fluid.x[i], self.boundary, w, self.phys);
+        let s = pair_sums(&acc.si, &sw, pair);
+        acc.add(&s, 0);
     }
     fn finish(&self, _i: usize, acc: GradAcc<D>) -> Gradients<D> {
         let fill = (0..D).map(|a| acc.m.0[a][a]).sum::<Real>() / D as Real;
@@ -169,5 +213,39 @@ impl<const D: usize> Interaction<D> for GradientSweep<'_, D> {
                 fill,
             },
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scheme::lanes_check::{assert_lanes_match_by, block, Setup};
+
+    /// The lane form of the gradient sweep gives bitwise its per-pair form, 2-D and 3-D.
+    fn lanes_match_pairs<const D: usize>(n: usize) {
+        let (fluid, boundary) = block::<D>(n, 0.01, false);
+        let setup = Setup::new(&fluid, &boundary);
+        let phys = setup.phys(0.0);
+        let sweep = GradientSweep {
+            fluid: &fluid,
+            boundary: &boundary,
+            phys: &phys,
+        };
+        assert_lanes_match_by(&setup.neighbourhood(), &sweep, |g| {
+            let mut b: Vec<u64> = g.p.0.iter().map(|x| x.to_bits()).collect();
+            b.extend(g.u.0.iter().flatten().map(|x| x.to_bits()));
+            b.extend([g.fill.to_bits(), g.corrected as u64]);
+            b
+        });
+    }
+
+    #[test]
+    fn lane_sweep_is_bitwise_the_pair_sweep_2d() {
+        lanes_match_pairs::<2>(17);
+    }
+
+    #[test]
+    fn lane_sweep_is_bitwise_the_pair_sweep_3d() {
+        lanes_match_pairs::<3>(7);
     }
 }

@@ -350,22 +350,32 @@ pub(crate) mod lanes_check {
         }
     }
 
-    /// Asserts that the lane form of `inter` (it must have one) gives bitwise the rates
-    /// of its per-pair form over the lists of `nb`, and that these are not all zero.
-    pub fn assert_lanes_match<const D: usize, I: Interaction<D, Out = Rate<D>>>(
+    /// Asserts that the lane form of `inter` (it must have one) gives bitwise the
+    /// outputs of its per-pair form over the lists of `nb` (compared through `bits`), and
+    /// that these are not all zero.
+    pub fn assert_lanes_match_by<const D: usize, I: Interaction<D>>(
         nb: &Neighbourhood<'_, D, WendlandC2<D>>,
         inter: &I,
+        bits: impl Fn(&I::Out) -> Vec<u64>,
     ) {
         assert!(I::LANES && nb.list.is_some());
         let lanes = gather_vec(nb, inter);
         let pairs = gather_vec(nb, &PerPair(inter));
         for (a, b) in lanes.iter().zip(&pairs) {
-            for c in 0..D {
-                assert_eq!(a.acc[c].to_bits(), b.acc[c].to_bits());
-            }
-            assert_eq!(a.drho.to_bits(), b.drho.to_bits());
-            assert_eq!(a.dpsi.to_bits(), b.dpsi.to_bits());
+            assert_eq!(bits(a), bits(b));
         }
-        assert!(pairs.iter().any(|r| r.drho.abs() > 0.0));
+        assert!(pairs.iter().any(|o| bits(o).iter().any(|&b| b != 0)));
+    }
+
+    /// [`assert_lanes_match_by`] for a force sweep.
+    pub fn assert_lanes_match<const D: usize, I: Interaction<D, Out = Rate<D>>>(
+        nb: &Neighbourhood<'_, D, WendlandC2<D>>,
+        inter: &I,
+    ) {
+        assert_lanes_match_by(nb, inter, |r| {
+            let mut b: Vec<u64> = r.acc.0.iter().map(|a| a.to_bits()).collect();
+            b.extend([r.drho.to_bits(), r.dpsi.to_bits()]);
+            b
+        });
     }
 }
