@@ -218,9 +218,10 @@ pub trait Scalar:
     fn splat(v: Real) -> Self;
     /// Square root.
     fn sqrt(self) -> Self;
-    /// `Real::min` lane by lane.
+    /// `self < o ? self : o` lane by lane (`Real::min` but for NaN and signed zeros, which
+    /// `Real::min` leaves open: this one is defined, and is one instruction).
     fn min(self, o: Self) -> Self;
-    /// `Real::max` lane by lane.
+    /// `self > o ? self : o` lane by lane.
     fn max(self, o: Self) -> Self;
     /// `Real::abs` lane by lane.
     fn abs(self) -> Self;
@@ -247,11 +248,19 @@ impl Scalar for Real {
     }
     #[inline(always)]
     fn min(self, o: Self) -> Self {
-        Real::min(self, o)
+        if self < o {
+            self
+        } else {
+            o
+        }
     }
     #[inline(always)]
     fn max(self, o: Self) -> Self {
-        Real::max(self, o)
+        if self > o {
+            self
+        } else {
+            o
+        }
     }
     #[inline(always)]
     fn abs(self) -> Self {
@@ -294,54 +303,176 @@ impl Lanes {
     pub fn from_fn(f: impl FnMut(usize) -> Real) -> Self {
         Lanes(std::array::from_fn(f))
     }
+}
+
+/// The lane-wise operations of [`Lanes`], with exactly the results of the `Real` ones of
+/// [`Scalar`] (IEEE-754 operations are correctly rounded, and `min`, `max` and the select
+/// are defined by the same comparison). On x86-64 with AVX (the default
+/// `target-cpu=native` build on any recent CPU) they are the AVX instructions themselves,
+/// so that every operation is one instruction on a 256-bit register; elsewhere a loop over
+/// the four lanes that the compiler may vectorise.
+#[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
+mod lane_ops {
+    use super::{Lanes, Real};
+    use std::arch::x86_64::*;
+
     #[inline(always)]
-    fn map(self, f: impl Fn(Real) -> Real) -> Self {
-        Lanes(self.0.map(f))
+    fn v(a: Lanes) -> __m256d {
+        // SAFETY: `Lanes` is four `f64` aligned to 32 bytes, the layout of `__m256d`.
+        unsafe { std::mem::transmute::<Lanes, __m256d>(a) }
     }
     #[inline(always)]
-    fn zip(self, o: Self, f: impl Fn(Real, Real) -> Real) -> Self {
-        Lanes(std::array::from_fn(|k| f(self.0[k], o.0[k])))
+    fn l(a: __m256d) -> Lanes {
+        // SAFETY: as in `v`, the other way.
+        unsafe { std::mem::transmute::<__m256d, Lanes>(a) }
+    }
+    // SAFETY (every `unsafe` below): the intrinsics need AVX, and this module is compiled
+    // only when the build enables it (`target_feature = "avx"`).
+    #[inline(always)]
+    pub fn add(a: Lanes, b: Lanes) -> Lanes {
+        l(unsafe { _mm256_add_pd(v(a), v(b)) })
+    }
+    #[inline(always)]
+    pub fn sub(a: Lanes, b: Lanes) -> Lanes {
+        l(unsafe { _mm256_sub_pd(v(a), v(b)) })
+    }
+    #[inline(always)]
+    pub fn mul(a: Lanes, b: Lanes) -> Lanes {
+        l(unsafe { _mm256_mul_pd(v(a), v(b)) })
+    }
+    #[inline(always)]
+    pub fn div(a: Lanes, b: Lanes) -> Lanes {
+        l(unsafe { _mm256_div_pd(v(a), v(b)) })
+    }
+    /// Flips the sign bits, as `-x` does.
+    #[inline(always)]
+    pub fn neg(a: Lanes) -> Lanes {
+        l(unsafe { _mm256_xor_pd(v(a), _mm256_set1_pd(-0.0)) })
+    }
+    #[inline(always)]
+    pub fn sqrt(a: Lanes) -> Lanes {
+        l(unsafe { _mm256_sqrt_pd(v(a)) })
+    }
+    /// `a < b ? a : b`, the definition of `vminpd`.
+    #[inline(always)]
+    pub fn min(a: Lanes, b: Lanes) -> Lanes {
+        l(unsafe { _mm256_min_pd(v(a), v(b)) })
+    }
+    /// `a > b ? a : b`, the definition of `vmaxpd`.
+    #[inline(always)]
+    pub fn max(a: Lanes, b: Lanes) -> Lanes {
+        l(unsafe { _mm256_max_pd(v(a), v(b)) })
+    }
+    /// Clears the sign bits, as `abs` does.
+    #[inline(always)]
+    pub fn abs(a: Lanes) -> Lanes {
+        l(unsafe { _mm256_andnot_pd(_mm256_set1_pd(-0.0), v(a)) })
+    }
+    #[inline(always)]
+    pub fn select_lt(a: Lanes, b: Lanes, yes: Lanes, no: Lanes) -> Lanes {
+        let lt = unsafe { _mm256_cmp_pd::<_CMP_LT_OQ>(v(a), v(b)) };
+        l(unsafe { _mm256_blendv_pd(v(no), v(yes), lt) })
+    }
+    #[inline(always)]
+    pub fn splat(x: Real) -> Lanes {
+        l(unsafe { _mm256_set1_pd(x) })
+    }
+}
+
+/// The portable form of the lane operations (see the AVX one): the same results lane by
+/// lane.
+#[cfg(not(all(target_arch = "x86_64", target_feature = "avx")))]
+mod lane_ops {
+    use super::{Lanes, Real, Scalar};
+
+    #[inline(always)]
+    fn zip(a: Lanes, b: Lanes, f: impl Fn(Real, Real) -> Real) -> Lanes {
+        Lanes::from_fn(|k| f(a.0[k], b.0[k]))
+    }
+    #[inline(always)]
+    pub fn add(a: Lanes, b: Lanes) -> Lanes {
+        zip(a, b, |x, y| x + y)
+    }
+    #[inline(always)]
+    pub fn sub(a: Lanes, b: Lanes) -> Lanes {
+        zip(a, b, |x, y| x - y)
+    }
+    #[inline(always)]
+    pub fn mul(a: Lanes, b: Lanes) -> Lanes {
+        zip(a, b, |x, y| x * y)
+    }
+    #[inline(always)]
+    pub fn div(a: Lanes, b: Lanes) -> Lanes {
+        zip(a, b, |x, y| x / y)
+    }
+    #[inline(always)]
+    pub fn neg(a: Lanes) -> Lanes {
+        Lanes(a.0.map(|x| -x))
+    }
+    #[inline(always)]
+    pub fn sqrt(a: Lanes) -> Lanes {
+        Lanes(a.0.map(Real::sqrt))
+    }
+    #[inline(always)]
+    pub fn min(a: Lanes, b: Lanes) -> Lanes {
+        zip(a, b, Scalar::min)
+    }
+    #[inline(always)]
+    pub fn max(a: Lanes, b: Lanes) -> Lanes {
+        zip(a, b, Scalar::max)
+    }
+    #[inline(always)]
+    pub fn abs(a: Lanes) -> Lanes {
+        Lanes(a.0.map(Real::abs))
+    }
+    #[inline(always)]
+    pub fn select_lt(a: Lanes, b: Lanes, yes: Lanes, no: Lanes) -> Lanes {
+        Lanes::from_fn(|k| Real::select_lt(a.0[k], b.0[k], yes.0[k], no.0[k]))
+    }
+    #[inline(always)]
+    pub fn splat(x: Real) -> Lanes {
+        Lanes([x; 4])
     }
 }
 
 macro_rules! lanes_binop {
-    ($tr:ident, $f:ident, $atr:ident, $af:ident, $op:tt) => {
+    ($tr:ident, $f:ident, $atr:ident, $af:ident) => {
         impl $tr for Lanes {
             type Output = Self;
             #[inline(always)]
             fn $f(self, o: Self) -> Self {
-                self.zip(o, |a, b| a $op b)
+                lane_ops::$f(self, o)
             }
         }
         impl $atr for Lanes {
             #[inline(always)]
             fn $af(&mut self, o: Self) {
-                *self = *self $op o;
+                *self = lane_ops::$f(*self, o);
             }
         }
     };
 }
-lanes_binop!(Add, add, AddAssign, add_assign, +);
-lanes_binop!(Sub, sub, SubAssign, sub_assign, -);
+lanes_binop!(Add, add, AddAssign, add_assign);
+lanes_binop!(Sub, sub, SubAssign, sub_assign);
 impl Mul for Lanes {
     type Output = Self;
     #[inline(always)]
     fn mul(self, o: Self) -> Self {
-        self.zip(o, |a, b| a * b)
+        lane_ops::mul(self, o)
     }
 }
 impl Div for Lanes {
     type Output = Self;
     #[inline(always)]
     fn div(self, o: Self) -> Self {
-        self.zip(o, |a, b| a / b)
+        lane_ops::div(self, o)
     }
 }
 impl Neg for Lanes {
     type Output = Self;
     #[inline(always)]
     fn neg(self) -> Self {
-        self.map(|a| -a)
+        lane_ops::neg(self)
     }
 }
 
@@ -349,33 +480,27 @@ impl Scalar for Lanes {
     const ZERO: Self = Lanes([0.0; LANES]);
     #[inline(always)]
     fn splat(v: Real) -> Self {
-        Lanes([v; LANES])
+        lane_ops::splat(v)
     }
     #[inline(always)]
     fn sqrt(self) -> Self {
-        self.map(Real::sqrt)
+        lane_ops::sqrt(self)
     }
     #[inline(always)]
     fn min(self, o: Self) -> Self {
-        self.zip(o, Real::min)
+        lane_ops::min(self, o)
     }
     #[inline(always)]
     fn max(self, o: Self) -> Self {
-        self.zip(o, Real::max)
+        lane_ops::max(self, o)
     }
     #[inline(always)]
     fn abs(self) -> Self {
-        self.map(Real::abs)
+        lane_ops::abs(self)
     }
     #[inline(always)]
     fn select_lt(a: Self, b: Self, yes: Self, no: Self) -> Self {
-        Lanes(std::array::from_fn(|k| {
-            if a.0[k] < b.0[k] {
-                yes.0[k]
-            } else {
-                no.0[k]
-            }
-        }))
+        lane_ops::select_lt(a, b, yes, no)
     }
     #[inline(always)]
     fn any(self, f: impl Fn(Real) -> bool) -> bool {
@@ -642,12 +767,13 @@ mod tests {
         let a = Lanes([1.5, -0.0, 3.0e-7, -2.5]);
         let b = Lanes([0.0, 0.0, -4.0, 7.25e3]);
         type Op = fn(Real, Real) -> Real;
-        let ops: [(Lanes, Op); 7] = [
+        let ops: [(Lanes, Op); 8] = [
             (a + b, |x, y| x + y),
             (a - b, |x, y| x - y),
             (a * b, |x, y| x * y),
             (a / Lanes([2.0, 3.0, -4.0, 7.0]), |x, _| x),
-            (Scalar::min(a, b), Real::min),
+            (Scalar::min(a, b), |x, y| if x < y { x } else { y }),
+            (Scalar::max(a, b), |x, y| if x > y { x } else { y }),
             (
                 Lanes::select_lt(a, b, a, b),
                 |x, y| if x < y { x } else { y },
