@@ -211,7 +211,7 @@ impl<const D: usize> CellGrid<D> {
 /// its sums are bitwise those of a sweep over the grid. Wall neighbours, a few particles
 /// near the walls, are stored as indices.
 ///
-/// Particles are grouped in blocks of `block` consecutive indices, each with its own
+/// Particles are grouped in blocks of `block` (a power of two) consecutive indices, each with its own
 /// buffers, so the parallel build writes each block independently and the buffers keep
 /// their capacity from one evaluation to the next.
 #[derive(Clone, Debug, Default)]
@@ -255,7 +255,7 @@ impl NeighbourList {
         wall_grid: &CellGrid<D>,
         radius: Real,
     ) {
-        assert!(block > 0, "block size must be positive");
+        assert!(block.is_power_of_two(), "block size must be a power of two");
         debug_assert!(radius <= fluid_grid.cell * (1.0 + 1e-12));
         let nblocks = fluid.len().div_ceil(block);
         self.block = block;
@@ -313,8 +313,9 @@ impl NeighbourList {
         grid: &CellGrid<D>,
         mut f: impl FnMut(usize),
     ) {
-        let b = &self.blocks[i / self.block];
-        let k = i % self.block;
+        // block is a power of two: a shift and a mask, not two integer divisions per call
+        let b = &self.blocks[i >> self.block.trailing_zeros()];
+        let k = i & (self.block - 1);
         let words = &b.words[b.mask_start[k] as usize..b.mask_start[k + 1] as usize];
         let mut w = 0;
         grid.for_each_range(x, |first, last| {
@@ -338,8 +339,9 @@ impl NeighbourList {
     /// Wall neighbours of particle `i`, in the wall grid's order.
     #[inline(always)]
     pub fn walls(&self, i: usize) -> &[u32] {
-        let b = &self.blocks[i / self.block];
-        let k = i % self.block;
+        // block is a power of two: a shift and a mask, not two integer divisions per call
+        let b = &self.blocks[i >> self.block.trailing_zeros()];
+        let k = i & (self.block - 1);
         &b.walls[b.wall_start[k] as usize..b.wall_start[k + 1] as usize]
     }
 
@@ -581,7 +583,7 @@ mod tests {
         let gw = CellGrid::build(wall, r);
         let mut list = NeighbourList::default();
         for (pts, grid) in [(fluid, &g), (&sorted[..], &gs)] {
-            for block in [7, 512] {
+            for block in [8, 512] {
                 list.rebuild(block, pts, grid, wall, &gw, r);
                 assert_eq!(list.len(), pts.len());
                 let (mut nf, mut nw) = (0, 0);
