@@ -6,6 +6,13 @@
 //! interaction, which accumulates into a per-particle accumulator. Each `i` writes only its
 //! own output slot (gather form), so the parallel loop needs no locks and every sum is taken
 //! in the same order for any number of threads: results are bitwise reproducible.
+//!
+//! SIMD: an interaction that sets [`Interaction::LANES`] gets its listed fluid neighbours
+//! [`LANES`] at a time ([`Interaction::fluid_lanes`]), with their geometry as [`Lanes`].
+//! The pair functions are written once over [`crate::math::Scalar`], so the lane form
+//! computes, lane by lane, exactly the operations of the one-pair form, and the
+//! interaction adds the lanes to its sums in the neighbours' order: the sums are bitwise
+//! those of the one-pair path (tested for every sweep), only several times faster.
 
 use crate::kernel::Kernel;
 use crate::math::{Lanes, Real, Scalar, Vector, LANES};
