@@ -22,6 +22,14 @@ pub struct Tait {
     inv_b: Real,
 }
 
+/// `((1 + y)^(1/7) - 1)/y` to second order, `1/7 - 3y/49 + 13y^2/343`: the third-order
+/// series of the Tait inversions for `gamma = 7` is `1 + y` times this. Next term below
+/// `3e-14` for `|y| < 1e-3`.
+#[inline(always)]
+fn seventh_root_series<T: Scalar>(y: T) -> T {
+    T::splat(1.0 / 7.0) + y * (T::splat(-3.0 / 49.0) + y * T::splat(13.0 / 343.0))
+}
+
 impl Tait {
     /// EOS from `rho0` (kg/m^3), `c0` (m/s) and `gamma`.
     pub fn new(rho0: Real, c0: Real, gamma: Real) -> Self {
@@ -63,8 +71,7 @@ impl Tait {
             let x = s - 1.0;
             if x.abs() < 1e-3 {
                 // (1+x)^(1/7) to third order: the next term is below 3e-14 x^4/x^4 = 3e-14
-                return self.rho0
-                    * (1.0 + x * (1.0 / 7.0 + x * (-3.0 / 49.0 + x * (13.0 / 343.0))));
+                return self.rho0 * (1.0 + x * seventh_root_series(x));
             }
             if (-0.5..0.5).contains(&x) {
                 // Newton on r^7 = s from the second-order series (initial error < 5e-3):
@@ -91,17 +98,24 @@ impl Tait {
     #[inline(always)]
     pub fn density_excess<T: Scalar>(&self, dp: T) -> T {
         let x = dp * T::splat(self.inv_b);
-        let mut e = T::splat(self.rho0)
-            * x
-            * (T::splat(1.0 / 7.0) + x * (T::splat(-3.0 / 49.0) + x * T::splat(13.0 / 343.0)));
-        if self.gamma != 7.0 || x.any(|x| x.abs() >= 1e-3 || x.is_nan()) {
-            for ((e, &x), &dp) in e.lanes_mut().iter_mut().zip(x.lanes()).zip(dp.lanes()) {
-                if !(self.gamma == 7.0 && x.abs() < 1e-3) {
-                    *e = self.density(dp) - self.rho0;
+        let e = T::splat(self.rho0) * x * seventh_root_series(x);
+        self.series_or(x, e, |k| self.density(dp.lanes()[k]) - self.rho0)
+    }
+
+    /// `series` in the lanes where the third-order series in `y` holds (`gamma = 7`,
+    /// `|y| < 1e-3`), `exact(k)` in the others (lane `k`); for `Lanes` the range is tested
+    /// for all lanes at once and the rare lanes outside it are fixed one by one.
+    #[inline(always)]
+    fn series_or<T: Scalar>(&self, y: T, mut series: T, exact: impl Fn(usize) -> Real) -> T {
+        let holds = |y: Real| self.gamma == 7.0 && y.abs() < 1e-3;
+        if y.any(|y| !holds(y)) {
+            for (k, (s, &y)) in series.lanes_mut().iter_mut().zip(y.lanes()).enumerate() {
+                if !holds(y) {
+                    *s = exact(k);
                 }
             }
         }
-        e
+        series
     }
 
     /// Density (kg/m^3) at pressure `p` (Pa) of a particle whose own state is `(rho_i, p_i)`:
@@ -121,18 +135,8 @@ impl Tait {
     #[inline(always)]
     pub fn density_from_inv<T: Scalar>(&self, rho_i: T, p_i: T, p: T, inv_pb: T) -> T {
         let y = (p - p_i) * inv_pb;
-        let mut rho = rho_i
-            * (T::splat(1.0)
-                + y * (T::splat(1.0 / 7.0)
-                    + y * (T::splat(-3.0 / 49.0) + y * T::splat(13.0 / 343.0))));
-        if self.gamma != 7.0 || y.any(|y| y.abs() >= 1e-3 || y.is_nan()) {
-            for ((rho, &y), &p) in rho.lanes_mut().iter_mut().zip(y.lanes()).zip(p.lanes()) {
-                if !(self.gamma == 7.0 && y.abs() < 1e-3) {
-                    *rho = self.density(p);
-                }
-            }
-        }
-        rho
+        let rho = rho_i * (T::splat(1.0) + y * seventh_root_series(y));
+        self.series_or(y, rho, |k| self.density(p.lanes()[k]))
     }
 
     /// Local speed of sound `sqrt(dp/drho)` (m/s).

@@ -328,22 +328,18 @@ mod lane_ops {
     }
     // SAFETY (every `unsafe` below): the intrinsics need AVX, and this module is compiled
     // only when the build enables it (`target_feature = "avx"`).
-    #[inline(always)]
-    pub fn add(a: Lanes, b: Lanes) -> Lanes {
-        l(unsafe { _mm256_add_pd(v(a), v(b)) })
+    macro_rules! binop {
+        ($($f:ident: $intrinsic:ident),*) => {$(
+            #[inline(always)]
+            pub fn $f(a: Lanes, b: Lanes) -> Lanes {
+                l(unsafe { $intrinsic(v(a), v(b)) })
+            }
+        )*};
     }
-    #[inline(always)]
-    pub fn sub(a: Lanes, b: Lanes) -> Lanes {
-        l(unsafe { _mm256_sub_pd(v(a), v(b)) })
-    }
-    #[inline(always)]
-    pub fn mul(a: Lanes, b: Lanes) -> Lanes {
-        l(unsafe { _mm256_mul_pd(v(a), v(b)) })
-    }
-    #[inline(always)]
-    pub fn div(a: Lanes, b: Lanes) -> Lanes {
-        l(unsafe { _mm256_div_pd(v(a), v(b)) })
-    }
+    // `min` is `a < b ? a : b` and `max` `a > b ? a : b`: the definitions of vminpd and
+    // vmaxpd, and of `Scalar::min` and `max` on `Real`
+    binop!(add: _mm256_add_pd, sub: _mm256_sub_pd, mul: _mm256_mul_pd, div: _mm256_div_pd,
+        min: _mm256_min_pd, max: _mm256_max_pd);
     /// Flips the sign bits, as `-x` does.
     #[inline(always)]
     pub fn neg(a: Lanes) -> Lanes {
@@ -352,16 +348,6 @@ mod lane_ops {
     #[inline(always)]
     pub fn sqrt(a: Lanes) -> Lanes {
         l(unsafe { _mm256_sqrt_pd(v(a)) })
-    }
-    /// `a < b ? a : b`, the definition of `vminpd`.
-    #[inline(always)]
-    pub fn min(a: Lanes, b: Lanes) -> Lanes {
-        l(unsafe { _mm256_min_pd(v(a), v(b)) })
-    }
-    /// `a > b ? a : b`, the definition of `vmaxpd`.
-    #[inline(always)]
-    pub fn max(a: Lanes, b: Lanes) -> Lanes {
-        l(unsafe { _mm256_max_pd(v(a), v(b)) })
     }
     /// Clears the sign bits, as `abs` does.
     #[inline(always)]
@@ -389,22 +375,16 @@ mod lane_ops {
     fn zip(a: Lanes, b: Lanes, f: impl Fn(Real, Real) -> Real) -> Lanes {
         Lanes::from_fn(|k| f(a.0[k], b.0[k]))
     }
-    #[inline(always)]
-    pub fn add(a: Lanes, b: Lanes) -> Lanes {
-        zip(a, b, |x, y| x + y)
+    macro_rules! binop {
+        ($($f:ident: $op:expr),*) => {$(
+            #[inline(always)]
+            pub fn $f(a: Lanes, b: Lanes) -> Lanes {
+                zip(a, b, $op)
+            }
+        )*};
     }
-    #[inline(always)]
-    pub fn sub(a: Lanes, b: Lanes) -> Lanes {
-        zip(a, b, |x, y| x - y)
-    }
-    #[inline(always)]
-    pub fn mul(a: Lanes, b: Lanes) -> Lanes {
-        zip(a, b, |x, y| x * y)
-    }
-    #[inline(always)]
-    pub fn div(a: Lanes, b: Lanes) -> Lanes {
-        zip(a, b, |x, y| x / y)
-    }
+    binop!(add: |x, y| x + y, sub: |x, y| x - y, mul: |x, y| x * y, div: |x, y| x / y,
+        min: Scalar::min, max: Scalar::max);
     #[inline(always)]
     pub fn neg(a: Lanes) -> Lanes {
         Lanes(a.0.map(|x| -x))
@@ -412,14 +392,6 @@ mod lane_ops {
     #[inline(always)]
     pub fn sqrt(a: Lanes) -> Lanes {
         Lanes(a.0.map(Real::sqrt))
-    }
-    #[inline(always)]
-    pub fn min(a: Lanes, b: Lanes) -> Lanes {
-        zip(a, b, Scalar::min)
-    }
-    #[inline(always)]
-    pub fn max(a: Lanes, b: Lanes) -> Lanes {
-        zip(a, b, Scalar::max)
     }
     #[inline(always)]
     pub fn abs(a: Lanes) -> Lanes {

@@ -206,31 +206,28 @@ impl<const D: usize, K: Kernel<D>> Neighbourhood<'_, D, K> {
         let xi = &self.fluid_x[i];
         let mut acc = inter.init(i);
         match self.list {
-            Some(list) if I::LANES => {
-                let mut js = [0; LANES];
-                let mut n = 0;
-                list.for_each_fluid(i, xi, self.fluid_grid, |j| {
-                    js[n] = j;
-                    n += 1;
-                    if n == LANES {
-                        self.lanes(i, xi, &js, LANES, inter, &mut acc);
-                        n = 0;
-                    }
-                });
-                if n > 0 {
-                    let last = js[n - 1];
-                    js[n..].fill(last);
-                    self.lanes(i, xi, &js, n, inter, &mut acc);
-                }
-                for &w in list.walls(i) {
-                    let w = w as usize;
-                    inter.wall(i, w, &self.geometry(xi, &self.wall_x[w]), &mut acc);
-                }
-            }
             Some(list) => {
-                list.for_each_fluid(i, xi, self.fluid_grid, |j| {
-                    inter.fluid(i, j, &self.geometry(xi, &self.fluid_x[j]), &mut acc)
-                });
+                if I::LANES {
+                    let mut js = [0; LANES];
+                    let mut n = 0;
+                    list.for_each_fluid(i, xi, self.fluid_grid, |j| {
+                        js[n] = j;
+                        n += 1;
+                        if n == LANES {
+                            self.lanes(i, xi, &js, LANES, inter, &mut acc);
+                            n = 0;
+                        }
+                    });
+                    if n > 0 {
+                        let last = js[n - 1];
+                        js[n..].fill(last);
+                        self.lanes(i, xi, &js, n, inter, &mut acc);
+                    }
+                } else {
+                    list.for_each_fluid(i, xi, self.fluid_grid, |j| {
+                        inter.fluid(i, j, &self.geometry(xi, &self.fluid_x[j]), &mut acc)
+                    });
+                }
                 for &w in list.walls(i) {
                     let w = w as usize;
                     inter.wall(i, w, &self.geometry(xi, &self.wall_x[w]), &mut acc);
