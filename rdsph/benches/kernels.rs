@@ -65,7 +65,7 @@ fn simulation(scheme: &str) -> Sim {
 struct Search {
     fluid: CellGrid<2>,
     wall: CellGrid<2>,
-    list: NeighbourList,
+    list: NeighbourList<2>,
 }
 
 fn grids(sim: &Sim) -> Search {

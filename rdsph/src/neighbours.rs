@@ -1,7 +1,8 @@
 //! Cell-linked neighbour search built by a counting sort.
 //!
-//! Space is cut into cubic cells of the kernel support `2h`; all neighbours of a point lie
-//! in its cell and the `3^D - 1` cells around it. Cells are numbered with the first axis
+//! Space is cut into cubic cells of the kernel support `2h` plus the Verlet skin (see
+//! [`NeighbourList`]); all neighbours of a point lie in its cell and the `3^D - 1` cells
+//! around it. Cells are numbered with the first axis
 //! fastest, so in each row the three cells `(x-1, x, x+1)` are one contiguous range of the
 //! sorted order: a 2-D query walks 3 ranges, a 3-D query 9.
 //!
@@ -214,10 +215,30 @@ impl<const D: usize> CellGrid<D> {
 /// Particles are grouped in blocks of `block` (a power of two) consecutive indices, each with its own
 /// buffers, so the parallel build writes each block independently and the buffers keep
 /// their capacity from one evaluation to the next.
-#[derive(Clone, Debug, Default)]
-pub struct NeighbourList {
+///
+/// Verlet lists: the lists keep the positions they were built from. Built with a radius
+/// `support + skin`, they hold every pair that is inside the support as long as no point
+/// has moved more than `skin/2` since ([`NeighbourList::covers`]); the sweeps then keep
+/// reading them and drop the listed pairs that are outside the support now.
+#[derive(Clone, Debug)]
+pub struct NeighbourList<const D: usize> {
     block: usize,
     blocks: Vec<ListBlock>,
+    /// Fluid positions the lists were built from (the masks are read with their cells).
+    x: Vec<Vector<D>>,
+    /// Wall positions the lists were built from.
+    wall_x: Vec<Vector<D>>,
+}
+
+impl<const D: usize> Default for NeighbourList<D> {
+    fn default() -> Self {
+        Self {
+            block: 1,
+            blocks: Vec::new(),
+            x: Vec::new(),
+            wall_x: Vec::new(),
+        }
+    }
 }
 
 /// Lists of one block of particles: particle `k` of the block has the fluid masks
@@ -240,13 +261,14 @@ fn trim<T>(v: &mut Vec<T>) {
     }
 }
 
-impl NeighbourList {
+impl<const D: usize> NeighbourList<D> {
     /// Rebuilds the lists of the `fluid` points (gridded by `fluid_grid`) against the
     /// fluid itself and the `wall` points (gridded by `wall_grid`): every point closer than
     /// `radius` (at most the cell size), except the particle itself and any point at
     /// distance zero, which no kernel gradient can act along. Sweeps must read the fluid
-    /// masks with the same `fluid_grid`.
-    pub fn rebuild<const D: usize>(
+    /// masks with the same `fluid_grid`. The positions are kept (see
+    /// [`NeighbourList::covers`]).
+    pub fn rebuild(
         &mut self,
         block: usize,
         fluid: &[Vector<D>],
@@ -283,6 +305,45 @@ impl NeighbourList {
             trim(&mut lb.words);
             trim(&mut lb.walls);
         });
+        self.x.clear();
+        self.x.extend_from_slice(fluid);
+        self.wall_x.clear();
+        self.wall_x.extend_from_slice(wall);
+    }
+
+    /// Whether lists built with radius `support + skin` still hold every pair of `fluid`
+    /// and `wall` closer than `support`: the same numbers of points, and the largest
+    /// fluid displacement `d_f` and wall displacement `d_w` since the build with
+    /// `2 d_f < skin` and `d_f + d_w < skin` (a pair's separation changes by at most the sum
+    /// of its two displacements). Always false for `skin = 0`, where the lists are rebuilt
+    /// at every evaluation. Exact comparisons in `f64`: a margin of `1e-9 skin` covers
+    /// the rounding of the displacements.
+    pub fn covers(&self, fluid: &[Vector<D>], wall: &[Vector<D>], skin: Real) -> bool {
+        if fluid.len() != self.x.len() || wall.len() != self.wall_x.len() || skin <= 0.0 {
+            return false;
+        }
+        let moved = |now: &[Vector<D>], then: &[Vector<D>]| {
+            now.par_iter()
+                .zip(then)
+                .with_min_len(4096)
+                .map(|(a, b)| (*a - *b).norm2())
+                .reduce(|| 0.0, Real::max)
+                .sqrt()
+        };
+        let d_f = moved(fluid, &self.x);
+        let d_w = moved(wall, &self.wall_x);
+        let budget = skin * (1.0 - 1e-9);
+        2.0 * d_f < budget && d_f + d_w < budget
+    }
+
+    /// Fluid positions the lists were built from.
+    pub fn built_at(&self) -> &[Vector<D>] {
+        &self.x
+    }
+
+    /// Wall positions the lists were built from.
+    pub fn walls_built_at(&self) -> &[Vector<D>] {
+        &self.wall_x
     }
 
     /// Block size the lists were built with.
@@ -303,22 +364,17 @@ impl NeighbourList {
         self.len() == 0
     }
 
-    /// Calls `f(j)` for every fluid neighbour `j` of particle `i` (at `x`, gridded by
+    /// Calls `f(j)` for every listed fluid neighbour `j` of particle `i` (gridded by
     /// `grid`, the grid the lists were built with), in the grid walk's order.
     #[inline(always)]
-    pub fn for_each_fluid<const D: usize>(
-        &self,
-        i: usize,
-        x: &Vector<D>,
-        grid: &CellGrid<D>,
-        mut f: impl FnMut(usize),
-    ) {
+    pub fn for_each_fluid(&self, i: usize, grid: &CellGrid<D>, mut f: impl FnMut(usize)) {
         // block is a power of two: a shift and a mask, not two integer divisions per call
         let b = &self.blocks[i >> self.block.trailing_zeros()];
         let k = i & (self.block - 1);
         let words = &b.words[b.mask_start[k] as usize..b.mask_start[k + 1] as usize];
         let mut w = 0;
-        grid.for_each_range(x, |first, last| {
+        // the cells around the position of the build, which the masks are over
+        grid.for_each_range(&self.x[i], |first, last| {
             for base in (first..last).step_by(64) {
                 let mut m = words[w];
                 w += 1;
@@ -336,7 +392,7 @@ impl NeighbourList {
         debug_assert_eq!(w, words.len(), "lists built with another grid");
     }
 
-    /// Wall neighbours of particle `i`, in the wall grid's order.
+    /// Listed wall neighbours of particle `i`, in the wall grid's order.
     #[inline(always)]
     pub fn walls(&self, i: usize) -> &[u32] {
         // block is a power of two: a shift and a mask, not two integer divisions per call
@@ -589,7 +645,7 @@ mod tests {
                 let (mut nf, mut nw) = (0, 0);
                 for (i, x) in pts.iter().enumerate() {
                     let mut f = Vec::new();
-                    list.for_each_fluid(i, x, grid, |j| f.push(j as u32));
+                    list.for_each_fluid(i, grid, |j| f.push(j as u32));
                     let w = list.walls(i);
                     assert_eq!(f, expected(grid, pts, x, r), "fluid list of {i}");
                     assert_eq!(w, &expected(&gw, wall, x, r)[..], "wall list of {i}");
@@ -635,6 +691,82 @@ mod tests {
         check_lists(&f3, &w3, 0.12);
     }
 
+    /// Verlet lists: built with radius `r + skin` over cells of `r + skin`, after every
+    /// point moved by up to `0.49 skin` ([`NeighbourList::covers`] holds), the listed pairs
+    /// closer than `r` now are exactly the pairs closer than `r` now (brute force), and the
+    /// grid's walk still finds them all; one point moved by `0.51 skin` fails `covers`,
+    /// as does a fluid or wall displacement pair summing past the skin.
+    fn check_verlet<const D: usize>(n: usize, r: Real, skin: Real) {
+        let mut rng = Rng::new(7 + D as u64);
+        let cube = |rng: &mut Rng| Vector::<D>(std::array::from_fn(|_| rng.uniform() * 0.4));
+        let built: Vec<Vector<D>> = (0..n).map(|_| cube(&mut rng)).collect();
+        let wall_built: Vec<Vector<D>> = (0..n / 10).map(|_| cube(&mut rng)).collect();
+        let cell = r + skin;
+        let g = CellGrid::build(&built, cell);
+        let gw = CellGrid::build(&wall_built, cell);
+        let mut list = NeighbourList::default();
+        list.rebuild(64, &built, &g, &wall_built, &gw, cell);
+        let jiggle = |pts: &[Vector<D>], rng: &mut Rng, amp: Real| -> Vec<Vector<D>> {
+            pts.iter()
+                .map(|x| {
+                    let d = Vector::<D>(std::array::from_fn(|_| rng.uniform() - 0.5));
+                    *x + d * (amp / d.norm2().sqrt().max(1e-12))
+                })
+                .collect()
+        };
+        let now = jiggle(&built, &mut rng, 0.49 * skin);
+        let wall_now = jiggle(&wall_built, &mut rng, 0.01 * skin);
+        assert!(list.covers(&now, &wall_now, skin));
+        let near = |x: &Vector<D>, y: &Vector<D>| {
+            let d2 = (*x - *y).norm2();
+            d2 < r * r && d2 != 0.0
+        };
+        let mut pairs = 0;
+        for (i, x) in now.iter().enumerate() {
+            let mut listed = Vec::new();
+            list.for_each_fluid(i, &g, |j| {
+                if near(x, &now[j]) {
+                    listed.push(j)
+                }
+            });
+            listed.sort_unstable();
+            let brute: Vec<usize> = (0..n).filter(|&j| near(x, &now[j])).collect();
+            assert_eq!(listed, brute, "fluid neighbours of {i}");
+            let mut walls: Vec<usize> = list.walls(i).iter().map(|&w| w as usize).collect();
+            walls.retain(|&w| near(x, &wall_now[w]));
+            walls.sort_unstable();
+            let brute: Vec<usize> = (0..wall_now.len())
+                .filter(|&w| near(x, &wall_now[w]))
+                .collect();
+            assert_eq!(walls, brute, "wall neighbours of {i}");
+            let mut from_grid = g.neighbours_of(&now, x, r);
+            from_grid.retain(|&j| j != i && near(x, &now[j]));
+            from_grid.sort_unstable();
+            assert_eq!(from_grid, listed, "grid walk of {i}");
+            pairs += listed.len();
+        }
+        assert!(pairs > 4 * n, "real neighbours: {pairs}");
+        let mut far = now.clone();
+        far[n / 2] = built[n / 2] + Vector::splat(0.51 * skin / (D as Real).sqrt());
+        assert!(!list.covers(&far, &wall_now, skin));
+        let wall_far = jiggle(&wall_built, &mut rng, 0.52 * skin);
+        assert!(!list.covers(&now, &wall_far, skin));
+        assert!(
+            !list.covers(&now[1..], &wall_now, skin),
+            "a particle removed"
+        );
+        assert!(
+            !list.covers(&built, &wall_built, 0.0),
+            "no skin: always rebuilt"
+        );
+    }
+
+    #[test]
+    fn verlet_lists_hold_every_pair_within_half_the_skin_2d_3d() {
+        check_verlet::<2>(1500, 0.03, 0.006);
+        check_verlet::<3>(2000, 0.06, 0.01);
+    }
+
     #[test]
     fn coincident_points_are_not_listed() {
         let pts = vec![Vector([0.0, 0.0]), Vector([0.0, 0.0]), Vector([0.03, 0.0])];
@@ -645,7 +777,7 @@ mod tests {
         list.rebuild(512, &pts, &g, &none, &gw, 0.1);
         let of = |i: usize| {
             let mut f = Vec::new();
-            list.for_each_fluid(i, &pts[i], &g, |j| f.push(j));
+            list.for_each_fluid(i, &g, |j| f.push(j));
             f
         };
         assert_eq!(of(0), vec![2]);

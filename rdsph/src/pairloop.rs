@@ -122,10 +122,19 @@ pub struct Neighbourhood<'a, const D: usize, K: Kernel<D>> {
     pub wall_x: &'a [Vector<D>],
     /// Grid over `wall_x`.
     pub wall_grid: &'a CellGrid<D>,
-    /// The neighbour lists of these positions ([`Neighbourhood::list_into`]), if built:
-    /// the sweeps then read them instead of searching the grids. The lists must be those
-    /// of exactly these points.
-    pub list: Option<&'a NeighbourList>,
+    /// The neighbour lists of these points ([`Neighbourhood::list_into`]), if built: the
+    /// sweeps then read them instead of searching the grids. They may have been built at
+    /// earlier positions with a skin, as long as they still cover these
+    /// ([`NeighbourList::covers`]) and `fluid_grid` is the grid they were built with.
+    pub list: Option<&'a NeighbourList<D>>,
+}
+
+/// Whether `x_j` is a neighbour of `x_i`: `0 < |x_i - x_j|^2 < support2`. The one test
+/// of every path (grid walk, lists, lists with a skin), so that all see the same pairs.
+#[inline(always)]
+fn inside<const D: usize>(xi: &Vector<D>, xj: &Vector<D>, support2: Real) -> bool {
+    let r2 = (*xi - *xj).norm2();
+    r2 < support2 && r2 != 0.0
 }
 
 /// Fluid particles handled per rayon task; keeps scheduling overhead small. Also the block
@@ -136,11 +145,7 @@ impl<const D: usize, K: Kernel<D>> Neighbourhood<'_, D, K> {
     /// Geometry of the pair `(x_i, x_j)`, or `None` outside the support or at `r = 0`.
     #[inline(always)]
     fn pair(&self, xi: &Vector<D>, xj: &Vector<D>, support2: Real) -> Option<Pair<D>> {
-        let r2 = (*xi - *xj).norm2();
-        if r2 >= support2 || r2 == 0.0 {
-            return None;
-        }
-        Some(self.geometry(xi, xj))
+        inside(xi, xj, support2).then(|| self.geometry(xi, xj))
     }
 
     /// Geometry of a pair inside the support with `r > 0`.
@@ -200,22 +205,27 @@ impl<const D: usize, K: Kernel<D>> Neighbourhood<'_, D, K> {
 
     /// Runs `inter` for fluid particle `i` over all its neighbours (`j != i`: the pair at
     /// `r = 0` is skipped), from the lists if there are any, else from the grids. Both
-    /// visit the same pairs in the same order.
+    /// visit the same pairs in the same order where the lists were built at these
+    /// positions; lists built earlier with a skin hold more pairs, and those outside the
+    /// support now are dropped here.
     #[inline]
     pub fn one<I: Interaction<D>>(&self, i: usize, inter: &I) -> I::Out {
         let xi = &self.fluid_x[i];
         let mut acc = inter.init(i);
+        let s2 = self.kernel.support() * self.kernel.support();
         match self.list {
             Some(list) => {
                 if I::LANES {
                     let mut js = [0; LANES];
                     let mut n = 0;
-                    list.for_each_fluid(i, xi, self.fluid_grid, |j| {
-                        js[n] = j;
-                        n += 1;
-                        if n == LANES {
-                            self.lanes(i, xi, &js, LANES, inter, &mut acc);
-                            n = 0;
+                    list.for_each_fluid(i, self.fluid_grid, |j| {
+                        if inside(xi, &self.fluid_x[j], s2) {
+                            js[n] = j;
+                            n += 1;
+                            if n == LANES {
+                                self.lanes(i, xi, &js, LANES, inter, &mut acc);
+                                n = 0;
+                            }
                         }
                     });
                     if n > 0 {
@@ -224,13 +234,17 @@ impl<const D: usize, K: Kernel<D>> Neighbourhood<'_, D, K> {
                         self.lanes(i, xi, &js, n, inter, &mut acc);
                     }
                 } else {
-                    list.for_each_fluid(i, xi, self.fluid_grid, |j| {
-                        inter.fluid(i, j, &self.geometry(xi, &self.fluid_x[j]), &mut acc)
+                    list.for_each_fluid(i, self.fluid_grid, |j| {
+                        if let Some(p) = self.pair(xi, &self.fluid_x[j], s2) {
+                            inter.fluid(i, j, &p, &mut acc)
+                        }
                     });
                 }
                 for &w in list.walls(i) {
                     let w = w as usize;
-                    inter.wall(i, w, &self.geometry(xi, &self.wall_x[w]), &mut acc);
+                    if let Some(p) = self.pair(xi, &self.wall_x[w], s2) {
+                        inter.wall(i, w, &p, &mut acc);
+                    }
                 }
             }
             None => {
@@ -246,15 +260,17 @@ impl<const D: usize, K: Kernel<D>> Neighbourhood<'_, D, K> {
     }
 
     /// Builds into `list` the neighbour lists of these positions (capacity is kept from
-    /// one call to the next). A `Neighbourhood` with `list: Some(list)` then sweeps them.
-    pub fn list_into(&self, list: &mut NeighbourList) {
+    /// one call to the next) with the radius of the fluid grid's cells: the kernel
+    /// support plus the skin the grid was built with. A `Neighbourhood` with
+    /// `list: Some(list)` then sweeps them.
+    pub fn list_into(&self, list: &mut NeighbourList<D>) {
         list.rebuild(
             CHUNK,
             self.fluid_x,
             self.fluid_grid,
             self.wall_x,
             self.wall_grid,
-            self.kernel.support(),
+            self.fluid_grid.cell_size(),
         );
     }
 }

@@ -206,9 +206,16 @@ pub struct Simulation<const D: usize, K: Kernel<D>> {
     half: HalfStep<D>,
     fluid_grid: CellGrid<D>,
     wall_grid: CellGrid<D>,
-    /// Neighbour lists of the last rate evaluation, read by its sweeps only (they go stale
-    /// when the particles move, so [`Simulation::neighbourhood`] does not use them).
-    list: NeighbourList,
+    /// Verlet neighbour lists (radius `support + skin`), read by the rate evaluations'
+    /// sweeps only; rebuilt when they no longer cover the positions.
+    list: NeighbourList<D>,
+    /// Skin of the lists and cell size of the grids beyond the support (m).
+    skin: Real,
+    /// Whether `fluid_grid` is the grid the lists were built with (false after a grid
+    /// rebuild alone, which forces a list build at the next evaluation).
+    list_grid: bool,
+    /// Neighbour-list builds so far.
+    pub list_builds: u64,
     /// Simulated time (s).
     pub time: Real,
     /// Steps taken.
@@ -245,14 +252,16 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
             SchemeKind::Rdivu => Scheme::Rdivu(case.scheme.riemann, case.scheme.cleaning),
         };
         let kernel = K::new(h);
+        let skin = case.neighbour_skin * h;
+        let cell = kernel.support() + skin;
         let mut boundary = setup.boundary;
         // walls in cell order too, once: they move only as bodies or moving walls
-        let mut wall_grid = CellGrid::build(&boundary.x, kernel.support());
+        let mut wall_grid = CellGrid::build(&boundary.x, cell);
         boundary.permute(wall_grid.order());
         wall_grid.mark_sorted();
         let mut fluid = setup.fluid;
         fluid.shrink_to_fit();
-        let fluid_grid = CellGrid::build(&fluid.x, kernel.support());
+        let fluid_grid = CellGrid::build(&fluid.x, cell);
         let first_body = case.wall.len();
         let bodies: Vec<RigidBody<D>> = case
             .body
@@ -295,6 +304,9 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
             fluid_grid,
             wall_grid,
             list: NeighbourList::default(),
+            skin,
+            list_grid: false,
+            list_builds: 0,
             time: 0.0,
             steps: 0,
             dt: 0.0,
@@ -331,30 +343,44 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
         }
     }
 
+    /// Cell size of the grids and radius of the lists: the kernel support plus the skin.
+    fn cell(&self) -> Real {
+        self.kernel.support() + self.skin
+    }
+
+    /// Whether the lists can serve the current positions: built with the current fluid
+    /// grid and still covering every pair inside the support.
+    fn lists_cover(&self) -> bool {
+        self.list_grid && self.list.covers(&self.fluid.x, &self.boundary.x, self.skin)
+    }
+
     /// Pressure from the EOS, neighbour grids, rates of the current state.
     pub fn evaluate(&mut self) {
         self.update_pressure();
         let t = Instant::now();
-        // walk memory in cell order: reorder the fluid (and the half-step state the second
-        // kick needs) by the grid of the new positions, so that the pair loops read each
-        // row of cells as one contiguous range of the arrays
-        self.fluid_grid
-            .rebuild(&self.fluid.x, self.kernel.support());
-        if !self.fluid_grid.is_sorted() {
-            let order = self.fluid_grid.order();
-            self.fluid.permute(order);
-            permute(&mut self.half.v, order);
-            permute(&mut self.half.rho, order);
-            permute(&mut self.half.psi, order);
-            self.fluid_grid.mark_sorted();
+        let moving_walls = self.walls.iter().any(|w| w.moving) || !self.bodies.is_empty();
+        if moving_walls {
+            self.wall_grid.rebuild(&self.boundary.x, self.cell());
         }
-        if self.walls.iter().any(|w| w.moving) || !self.bodies.is_empty() {
-            self.wall_grid
-                .rebuild(&self.boundary.x, self.kernel.support());
+        if !self.lists_cover() {
+            // walk memory in cell order: reorder the fluid (and the half-step state the
+            // second kick needs) by the grid of the new positions, so that the pair loops
+            // read each row of cells as one contiguous range of the arrays
+            self.fluid_grid.rebuild(&self.fluid.x, self.cell());
+            if !self.fluid_grid.is_sorted() {
+                let order = self.fluid_grid.order();
+                self.fluid.permute(order);
+                permute(&mut self.half.v, order);
+                permute(&mut self.half.rho, order);
+                permute(&mut self.half.psi, order);
+                self.fluid_grid.mark_sorted();
+            }
+            let mut list = std::mem::take(&mut self.list);
+            self.neighbourhood().list_into(&mut list);
+            self.list = list;
+            self.list_grid = true;
+            self.list_builds += 1;
         }
-        let mut list = std::mem::take(&mut self.list);
-        self.neighbourhood().list_into(&mut list);
-        self.list = list;
         self.clock.neighbours += t.elapsed().as_secs_f64();
         let mut rates = std::mem::take(&mut self.rates);
         let mut work = std::mem::take(&mut self.work);
@@ -512,9 +538,13 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
             .zip(&dr)
             .with_min_len(4096)
             .for_each(|(x, d)| *x += *d);
+        // the grid serves queries until the next evaluation: keep it if the lists still
+        // cover the shifted positions (then so does the grid), else rebuild it there
         let t = Instant::now();
-        self.fluid_grid
-            .rebuild(&self.fluid.x, self.kernel.support());
+        if !self.lists_cover() {
+            self.fluid_grid.rebuild(&self.fluid.x, self.cell());
+            self.list_grid = false;
+        }
         self.clock.neighbours += t.elapsed().as_secs_f64();
     }
 
@@ -997,7 +1027,7 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
             v.push(b.torque);
         }
         let meta = ckpt::Meta {
-            version: 1,
+            version: 2,
             dimension: D,
             case: self.case.to_toml(),
             file: file.to_string(),
@@ -1009,6 +1039,7 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
             n_fluid: self.fluid.len(),
             n_boundary: self.boundary.len(),
             n_bodies: self.bodies.len(),
+            lists: self.list_grid,
         };
         let b = &self.boundary;
         let st = ckpt::State {
@@ -1018,6 +1049,12 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
             bnormal: b.normal.clone(),
             bv: b.v.clone(),
             ba: b.a.clone(),
+            lists: self.list_grid.then(|| {
+                (
+                    self.list.built_at().to_vec(),
+                    self.list.walls_built_at().to_vec(),
+                )
+            }),
         };
         (meta, ckpt::Scalars { values: v }, st)
     }
@@ -1087,9 +1124,32 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
         sim.boundary.normal = st.bnormal;
         sim.boundary.v = st.bv;
         sim.boundary.a = st.ba;
-        // the grids of the last evaluation: built from the same positions
-        sim.fluid_grid = CellGrid::build(&sim.fluid.x, sim.kernel.support());
-        sim.wall_grid = CellGrid::build(&sim.boundary.x, sim.kernel.support());
+        // the grids and lists of the last evaluation, built again from the same positions
+        // (the fluid is stored in the cell order of the lists' positions, so their grid
+        // comes out sorted, as it was); without the lists' positions (a version 1
+        // checkpoint) the next evaluation builds new lists
+        let cell = sim.cell();
+        match st.lists {
+            Some((x, bx)) if x.len() == sim.fluid.len() && bx.len() == sim.boundary.len() => {
+                sim.fluid_grid = CellGrid::build(&x, cell);
+                let nb = Neighbourhood {
+                    fluid_x: &x,
+                    fluid_grid: &sim.fluid_grid,
+                    wall_x: &bx,
+                    wall_grid: &CellGrid::build(&bx, cell),
+                    ..sim.neighbourhood()
+                };
+                let mut list = NeighbourList::default();
+                nb.list_into(&mut list);
+                sim.list = list;
+                sim.list_grid = true;
+            }
+            _ => {
+                sim.fluid_grid = CellGrid::build(&sim.fluid.x, cell);
+                sim.list_grid = false;
+            }
+        }
+        sim.wall_grid = CellGrid::build(&sim.boundary.x, cell);
         Ok((sim, state, pvd))
     }
 
@@ -1238,8 +1298,10 @@ fn run_generic<const D: usize, K: Kernel<D>>(
         threads,
         status: "running".into(),
         timings: sim.timings(),
+        neighbour_list_builds: 0,
     };
     out.summary(&summary)?;
+    let builds0 = sim.list_builds;
     let ctl = RunControl {
         stop: opts.stop.clone(),
         file: file.to_string(),
@@ -1252,6 +1314,7 @@ fn run_generic<const D: usize, K: Kernel<D>>(
     summary.final_time = sim.time;
     summary.final_particles = sim.fluid.len();
     summary.lost_particles = sim.lost;
+    summary.neighbour_list_builds = sim.list_builds - builds0;
     summary.wall_seconds = wall;
     summary.particle_steps_per_second = if wall > 0.0 {
         particles as f64 * (sim.steps - steps0) as f64 / wall

@@ -100,6 +100,13 @@ pub struct Case {
     /// CFL number `C` of the time step (-). Default 0.2.
     #[serde(default = "d_cfl")]
     pub cfl: Real,
+    /// Skin of the Verlet neighbour lists as a fraction of `h` (-). Default 0.1. The
+    /// lists and cell grids are built with radius `support + skin` and kept until some
+    /// particle has moved half the skin; 0 rebuilds them at every rate evaluation. The
+    /// pairs inside the support are the same either way: only the order of the sums
+    /// (round-off) and the cost change.
+    #[serde(default = "d_neighbour_skin")]
+    pub neighbour_skin: Real,
     /// Simulated end time (s). Required.
     pub end_time: Real,
     /// Interval of particle output (s). Default `end_time / 50`.
@@ -153,6 +160,9 @@ fn d_gamma() -> Real {
 }
 fn d_cfl() -> Real {
     0.2
+}
+fn d_neighbour_skin() -> Real {
+    0.1
 }
 
 /// What happens to a fluid particle that leaves the domain.
@@ -780,6 +790,16 @@ fn validate(c: &Case, file: &str) -> Result<(), CaseError> {
         );
     }
     sanity::ranges(c, file)?;
+    if !(0.0..=1.0).contains(&c.neighbour_skin) {
+        return err(
+            "neighbour_skin",
+            format!(
+                "must be in [0, 1] (a fraction of h), got {}: a larger skin lists more \
+                 pairs than it saves list builds",
+                c.neighbour_skin
+            ),
+        );
+    }
     if c.cfl > 1.0 {
         return err("cfl", format!("must be at most 1, got {}", c.cfl));
     }

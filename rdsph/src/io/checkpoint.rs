@@ -7,7 +7,9 @@
 //! u64 n, then n bytes of JSON: the [`Meta`] (case, counters, file names, sizes)
 //! f64 x scalars: the [`Scalars`] (times, time step, loop state, body states)
 //! f64 arrays: fluid x, v (D each), rho, p, mass, psi; u32 id; rates acc (D), drho, dpsi;
-//!             boundary x, normal, v, a (D each)
+//!             boundary x, normal, v, a (D each);
+//!             from version 2, where `lists`: the fluid and boundary positions the
+//!             neighbour lists were built from (D each)
 //! u64 FNV-1a hash of every byte before it
 //! ```
 //!
@@ -50,6 +52,10 @@ pub struct Meta {
     pub n_boundary: usize,
     /// Rigid bodies.
     pub n_bodies: usize,
+    /// Whether the positions the neighbour lists were built from follow (version 2): a
+    /// resumed run then keeps the same lists and stays bitwise the uninterrupted one.
+    #[serde(default)]
+    pub lists: bool,
 }
 
 /// The floating-point scalars of a checkpoint, in file order.
@@ -74,6 +80,9 @@ pub struct State<const D: usize> {
     pub bv: Vec<Vector<D>>,
     /// Boundary accelerations (m/s^2).
     pub ba: Vec<Vector<D>>,
+    /// Fluid and boundary positions the neighbour lists were built from (where
+    /// `Meta::lists`).
+    pub lists: Option<(Vec<Vector<D>>, Vec<Vector<D>>)>,
 }
 
 fn fnv1a(bytes: &[u8]) -> u64 {
@@ -122,6 +131,16 @@ pub fn encode<const D: usize>(meta: &Meta, scalars: &Scalars, s: &State<D>) -> V
     o.f64s(s.rates.iter().map(|r| r.dpsi));
     for a in [&s.bx, &s.bnormal, &s.bv, &s.ba] {
         o.vecs(a);
+    }
+    assert_eq!(
+        meta.lists,
+        s.lists.is_some(),
+        "Meta::lists says whether they follow"
+    );
+    if let Some((x, bx)) = &s.lists {
+        assert_eq!((x.len(), bx.len()), (meta.n_fluid, meta.n_boundary));
+        o.vecs(x);
+        o.vecs(bx);
     }
     let h = fnv1a(&o.0);
     o.0.extend_from_slice(&h.to_le_bytes());
@@ -223,6 +242,11 @@ pub fn decode<const D: usize>(bytes: &[u8]) -> Result<(Meta, Scalars, State<D>),
         bnormal: r.vecs(nb)?,
         bv: r.vecs(nb)?,
         ba: r.vecs(nb)?,
+        lists: if meta.lists {
+            Some((r.vecs(nf)?, r.vecs(nb)?))
+        } else {
+            None
+        },
     };
     if r.at != bytes.len() - 8 {
         return Err("trailing bytes".into());
@@ -265,7 +289,7 @@ mod tests {
             })
             .collect();
         let meta = Meta {
-            version: 1,
+            version: 2,
             dimension: 2,
             case: "name = \"x\"\n".into(),
             file: "x.toml".into(),
@@ -277,6 +301,7 @@ mod tests {
             n_fluid: 5,
             n_boundary: 2,
             n_bodies: 0,
+            lists: true,
         };
         let s = State {
             fluid,
@@ -285,6 +310,10 @@ mod tests {
             bnormal: vec![Vector([0.0, 1.0]); 2],
             bv: vec![Vector::zero(); 2],
             ba: vec![Vector([-9.81, 0.1 / 3.0]); 2],
+            lists: Some((
+                (0..5).map(|k| Vector([k as Real / 3.0, 1e-300])).collect(),
+                vec![Vector([0.1, 0.2 + 1e-17]), Vector([0.3, 0.4])],
+            )),
         };
         (
             meta,
@@ -308,8 +337,23 @@ mod tests {
         assert_eq!(s.fluid.id, s2.fluid.id);
         assert_eq!(s.rates[3].drho.to_bits(), s2.rates[3].drho.to_bits());
         assert_eq!(s.ba, s2.ba);
+        assert_eq!(s.lists, s2.lists);
         // the same state encodes to the same bytes
         assert_eq!(bytes, encode(&m2, &sc2, &s2));
+    }
+
+    /// A checkpoint without the lists' positions (version 1, before Verlet lists) reads
+    /// back without them.
+    #[test]
+    fn checkpoint_without_lists_round_trips() {
+        let (mut m, sc, mut s) = sample();
+        m.version = 1;
+        m.lists = false;
+        s.lists = None;
+        let (m2, _, s2) = decode::<2>(&encode(&m, &sc, &s)).unwrap();
+        assert_eq!(m, m2);
+        assert!(s2.lists.is_none());
+        assert_eq!(s.fluid.x, s2.fluid.x);
     }
 
     #[test]

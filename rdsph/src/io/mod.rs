@@ -138,6 +138,10 @@ pub struct Summary {
     /// Where the wall-clock time went (s).
     #[serde(default)]
     pub timings: crate::simulation::Timings,
+    /// Neighbour-list builds (Verlet lists, `neighbour_skin`) in this run of the program:
+    /// with the steps, how often the lists were rebuilt.
+    #[serde(default)]
+    pub neighbour_list_builds: u64,
 }
 
 /// Writes a serialisable value as pretty JSON, atomically.

@@ -301,7 +301,7 @@ pub(crate) mod lanes_check {
         boundary: &'a Boundary<D>,
         kernel: WendlandC2<D>,
         grids: (CellGrid<D>, CellGrid<D>),
-        list: NeighbourList,
+        list: NeighbourList<D>,
     }
 
     impl<'a, const D: usize> Setup<'a, D> {

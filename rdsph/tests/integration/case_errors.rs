@@ -670,6 +670,15 @@ fn unphysical_parameters() {
     check(&e, FILE, "cfl", "must be at most 1, got 1.5");
     let e = fail(&format!("cfl = 0.0\n{BASE}"), &[]);
     check(&e, FILE, "cfl", "must be positive, got 0");
+    for bad in ["-0.1", "1.5", "nan"] {
+        let e = fail(&format!("neighbour_skin = {bad}\n{BASE}"), &[]);
+        check(
+            &e,
+            FILE,
+            "neighbour_skin",
+            "must be in [0, 1] (a fraction of h)",
+        );
+    }
     let e = fail(&edit("max = [1.0, 0.5] }", "max = [1.0, 0.02] }"), &[]);
     check(&e, FILE, "fluid[0].box", "thinner than dx = 0.05 on axis 1");
     // a negative decay coefficient would make psi grow instead of decay
