@@ -306,6 +306,8 @@ pub struct RunResult {
     pub fluid_wall_pairs: u64,
     /// Pair loops per step: 1 for classical, 2 for the Riemann schemes with MUSCL.
     pub sweeps_per_step: u32,
+    /// Neighbour-list builds during the time loop (Verlet lists: fewer than `steps`).
+    pub neighbour_list_builds: u64,
     /// `(fluid_fluid_pairs + fluid_wall_pairs) * sweeps_per_step * steps / wall_seconds`.
     pub pair_interactions_per_second: f64,
     /// Time of each phase during the time loop (s).
@@ -445,6 +447,7 @@ struct Measured {
     setup: f64,
     pairs: (u64, u64),
     sweeps: u32,
+    list_builds: u64,
     timings: Timings,
 }
 
@@ -464,6 +467,7 @@ impl Measured {
             fluid_fluid_pairs: self.pairs.0,
             fluid_wall_pairs: self.pairs.1,
             sweeps_per_step: self.sweeps,
+            neighbour_list_builds: self.list_builds,
             pair_interactions_per_second: per_second(
                 pairs * self.sweeps as f64 * self.steps as f64,
             ),
@@ -491,6 +495,7 @@ fn measure<const D: usize>(case: &Case, w: &Workload) -> Result<Measured> {
     let setup = t0.elapsed().as_secs_f64();
     // the initial rates are counted in the timings too: only the loop's share is wanted
     let before = sim.timings();
+    let builds = sim.list_builds;
     let t1 = Instant::now();
     advance(&mut sim, w.length).map_err(|e| anyhow!("{}: unstable: {e}", w.name))?;
     let wall = t1.elapsed().as_secs_f64();
@@ -503,6 +508,7 @@ fn measure<const D: usize>(case: &Case, w: &Workload) -> Result<Measured> {
         setup,
         pairs: count_pairs(&sim),
         sweeps: sweeps_per_step(case),
+        list_builds: sim.list_builds - builds,
         timings: minus(&sim.timings(), &before),
     })
 }
@@ -626,13 +632,14 @@ fn parse_vm_hwm(status: &str) -> Option<u64> {
 
 fn print_header() {
     println!(
-        "{:<20} {:>3} {:<9} {:>1} {:>9} {:>6} {:>8} {:>8} {:>9} {:>9} {:>5} {:>5} {:>5} {:>5} {:>5} {:>5} {:>8}",
+        "{:<20} {:>3} {:<9} {:>1} {:>9} {:>6} {:>6} {:>8} {:>8} {:>9} {:>9} {:>5} {:>5} {:>5} {:>5} {:>5} {:>5} {:>8}",
         "workload",
         "thr",
         "scheme",
         "D",
         "particles",
         "steps",
+        "lists",
         "t_sim/s",
         "wall/s",
         "Mpst/s",
@@ -654,13 +661,14 @@ fn print_row(w: &WorkloadResult, r: &RunResult) {
         .peak_rss_bytes_per_particle
         .map_or("-".to_string(), |b| format!("{b:.0}"));
     println!(
-        "{:<20} {:>3} {:<9} {:>1} {:>9} {:>6} {:>8.5} {:>8.3} {:>9.3} {:>9.2} {:>5} {:>5} {:>5} {:>5} {:>5} {:>5} {:>8}",
+        "{:<20} {:>3} {:<9} {:>1} {:>9} {:>6} {:>6} {:>8.5} {:>8.3} {:>9.3} {:>9.2} {:>5} {:>5} {:>5} {:>5} {:>5} {:>5} {:>8}",
         w.name,
         r.threads,
         w.scheme,
         w.dimension,
         w.particles,
         r.steps,
+        r.neighbour_list_builds,
         r.simulated_time,
         r.wall_seconds,
         r.particle_steps_per_second / 1e6,

@@ -488,6 +488,58 @@ impl Scalar for Lanes {
     }
 }
 
+/// Interleaved partial sums of `N` quantities over a particle's fluid neighbours: the term of
+/// the `m`-th neighbour goes into lane `m % LANES` of each partial sum, and the total of a
+/// quantity is `((l0 + l1) + l2) + l3`. The one-pair path adds each term into its lane
+/// ([`Partials::add_one`]), the lane path a whole group of [`LANES`] neighbours with one
+/// vector addition per quantity ([`Partials::add_lanes`]): both add the same terms to the
+/// same partial sums in the same order, so their totals agree bitwise, and the lane path
+/// needs no shuffle to take its lanes apart. The order is fixed by the neighbours' order
+/// alone, so it does not depend on the thread count either.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Partials<const N: usize>(pub [Lanes; N]);
+
+impl<const N: usize> Partials<N> {
+    /// All sums zero.
+    pub const ZERO: Self = Partials([Lanes([0.0; LANES]); N]);
+
+    /// Adds the terms `t` of the neighbour with index `m` (counted from zero in the order
+    /// the sweep visits them) into lane `m % LANES`.
+    #[inline(always)]
+    pub fn add_one(&mut self, m: usize, t: [Real; N]) {
+        let k = m % LANES;
+        for (s, t) in self.0.iter_mut().zip(t) {
+            s.0[k] += t;
+        }
+    }
+
+    /// Adds the terms of a group of neighbours `m0 .. m0 + n` with `m0` a multiple of
+    /// [`LANES`] (the driver's groups): lane `k` of `t` is the term of neighbour `m0 + k`;
+    /// the lanes from `n` on are left out (a partial sum is never `-0`, so adding `+0` to
+    /// it changes no bit).
+    #[inline(always)]
+    pub fn add_lanes(&mut self, t: [Lanes; N], n: usize) {
+        if n == LANES {
+            for (s, t) in self.0.iter_mut().zip(t) {
+                *s += t;
+            }
+        } else {
+            let lane = Lanes([0.0, 1.0, 2.0, 3.0]);
+            let n = Lanes::splat(n as Real);
+            for (s, t) in self.0.iter_mut().zip(t) {
+                *s += Lanes::select_lt(lane, n, t, Lanes::ZERO);
+            }
+        }
+    }
+
+    /// `((l0 + l1) + l2) + l3` of each quantity.
+    #[inline(always)]
+    pub fn total(&self) -> [Real; N] {
+        self.0
+            .map(|s| s.0.iter().skip(1).fold(s.0[0], |a, &l| a + l))
+    }
+}
+
 /// A `D x D` matrix, row-major: `m.0[row][col]`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Matrix<const D: usize>(pub [[Real; D]; D]);
@@ -732,6 +784,44 @@ mod tests {
         }
         assert_eq!(Matrix([[0.25]]).min_symmetric_eigenvalue(), 0.25);
     }
+    /// Interleaved sums: adding terms one by one into their lanes and adding them four at a
+    /// time (a partial group at the end) give bitwise the same totals, which are the
+    /// documented `((l0 + l1) + l2) + l3` of the lane sums; on terms whose sum depends on
+    /// the order, that is not the sequential sum, so the test sees the order.
+    #[test]
+    fn partial_sums_one_by_one_and_in_lanes_agree() {
+        let terms: Vec<[Real; 2]> = (0..11)
+            .map(|m| {
+                let x = (m as Real * 0.7).sin() * 10f64.powi(m % 5 * 4);
+                [x, -x / 3.0 + 1e-3]
+            })
+            .collect();
+        let mut one = Partials::<2>::ZERO;
+        for (m, t) in terms.iter().enumerate() {
+            one.add_one(m, *t);
+        }
+        let mut lanes = Partials::<2>::ZERO;
+        for group in terms.chunks(LANES) {
+            let t = std::array::from_fn(|c| {
+                Lanes::from_fn(|k| group.get(k).map_or(Real::NAN, |t| t[c]))
+            });
+            lanes.add_lanes(t, group.len());
+        }
+        let bits = |p: &Partials<2>| p.total().map(Real::to_bits);
+        assert_eq!(
+            bits(&one),
+            bits(&lanes),
+            "padding lanes left out, NaN included"
+        );
+        for c in 0..2 {
+            let lane = |k: usize| (k..11).step_by(4).fold(0.0, |a, m| a + terms[m][c]);
+            let expect = ((lane(0) + lane(1)) + lane(2)) + lane(3);
+            assert_eq!(one.total()[c].to_bits(), expect.to_bits());
+        }
+        let sequential = terms.iter().fold(0.0, |a, t| a + t[0]);
+        assert_ne!(one.total()[0].to_bits(), sequential.to_bits());
+    }
+
     /// Every `Lanes` operation is, lane by lane, bitwise the `Real` one, signed zeros and
     /// the select included.
     #[test]

@@ -10,9 +10,11 @@
 //! SIMD: an interaction that sets [`Interaction::LANES`] gets its listed fluid neighbours
 //! [`LANES`] at a time ([`Interaction::fluid_lanes`]), with their geometry as [`Lanes`].
 //! The pair functions are written once over [`crate::math::Scalar`], so the lane form
-//! computes, lane by lane, exactly the operations of the one-pair form, and the
-//! interaction adds the lanes to its sums in the neighbours' order: the sums are bitwise
-//! those of the one-pair path (tested for every sweep), only several times faster.
+//! computes, lane by lane, exactly the operations of the one-pair form. Both forms add the
+//! `m`-th neighbour's terms into lane `m % LANES` of interleaved partial sums
+//! ([`crate::math::Partials`]; the lane form a whole group with one vector addition), so
+//! the sums are bitwise those of the one-pair path (tested for every sweep), only several
+//! times faster.
 
 use crate::kernel::Kernel;
 use crate::math::{Lanes, Real, Scalar, Vector, LANES};
@@ -83,7 +85,9 @@ pub trait Interaction<const D: usize>: Sync {
     /// Contributions of the fluid neighbours `js[..n]` (`1 <= n <= LANES`; the lanes from
     /// `n` on repeat a valid neighbour and must be ignored), with the geometry of each in
     /// its lane of `pair`. Must give bitwise what [`Interaction::fluid`] gives for each in
-    /// turn, adding them to `acc` in the order of `js`; the default does exactly that.
+    /// turn; the default does exactly that. The groups come in the neighbours' order, the
+    /// first neighbour of each at a multiple of [`LANES`], and only the last group of a
+    /// particle may be partial.
     #[inline(always)]
     fn fluid_lanes(
         &self,

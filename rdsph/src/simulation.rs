@@ -580,12 +580,12 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
             return;
         }
         let (lo, hi) = self.domain;
-        let keep: Vec<bool> = self
-            .fluid
-            .x
-            .iter()
-            .map(|x| (0..D).all(|k| x[k] >= lo[k] && x[k] <= hi[k]))
-            .collect();
+        let inside = |x: &Vector<D>| (0..D).all(|k| x[k] >= lo[k] && x[k] <= hi[k]);
+        // every step: a parallel test first, the mask only when some particle left
+        if self.fluid.x.par_iter().with_min_len(4096).all(inside) {
+            return;
+        }
+        let keep: Vec<bool> = self.fluid.x.iter().map(inside).collect();
         let removed = keep.iter().filter(|k| !**k).count();
         if removed > 0 {
             self.fluid.retain(&keep);
@@ -606,12 +606,18 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
         let f = &self.fluid;
         let rho0 = self.phys.eos.rho0;
         let band = self.case.limits.max_density_change;
-        let bad = (0..f.len()).into_par_iter().find_first(|&i| {
-            !(f.x[i].is_finite() && f.v[i].is_finite() && f.rho[i].is_finite())
-                || f.v[i].norm() > vmax
-                || (f.rho[i] / rho0 - 1.0).abs() > band
-                || (stop_on_exit && (0..D).any(|k| f.x[i][k] < lo[k] || f.x[i][k] > hi[k]))
-        });
+        // squared speeds and absolute density changes: no square root or division per
+        // particle in this test of every step (the messages below give the exact values)
+        let (vmax2, drho_max) = (vmax * vmax, band * rho0);
+        let bad = (0..f.len())
+            .into_par_iter()
+            .with_min_len(4096)
+            .find_first(|&i| {
+                !(f.x[i].is_finite() && f.v[i].is_finite() && f.rho[i].is_finite())
+                    || f.v[i].norm2() > vmax2
+                    || (f.rho[i] - rho0).abs() > drho_max
+                    || (stop_on_exit && (0..D).any(|k| f.x[i][k] < lo[k] || f.x[i][k] > hi[k]))
+            });
         if let Some(i) = bad {
             let what = if !f.x[i].is_finite() {
                 "non-finite position".to_string()
@@ -619,12 +625,12 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
                 "non-finite velocity".to_string()
             } else if !f.rho[i].is_finite() {
                 "non-finite density".to_string()
-            } else if f.v[i].norm() > vmax {
+            } else if f.v[i].norm2() > vmax2 {
                 format!(
                     "speed {:.4e} m/s above limits.max_speed_over_c0 * c0 = {vmax:.4e} m/s",
                     f.v[i].norm()
                 )
-            } else if (f.rho[i] / rho0 - 1.0).abs() > band {
+            } else if (f.rho[i] - rho0).abs() > drho_max {
                 format!(
                     "density {:.6e} kg/m^3 off rho0 = {rho0} by more than \
                      limits.max_density_change = {band}",

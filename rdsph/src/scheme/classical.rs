@@ -16,7 +16,7 @@
 
 use super::{viscous_acceleration, Physics, Rate};
 use crate::boundary::{mirror, PairState};
-use crate::math::{Lanes, Real, Scalar, Vector, LANES};
+use crate::math::{Lanes, Partials, Real, Scalar, Vector, LANES};
 use crate::pairloop::{Interaction, Pair};
 use crate::particles::{Boundary, Fluid};
 use serde::{Deserialize, Serialize};
@@ -138,12 +138,23 @@ impl<'a, const D: usize> Forces<'a, D> {
 }
 
 /// Accumulator of the classical sweep: particle `i`'s own state (loaded once, also in
-/// every lane) and its sums.
+/// every lane), the interleaved sums over its `count` fluid neighbours so far
+/// ([`Partials`]) and the sums over its walls.
 pub struct Sums<const D: usize> {
     si: PairState<D>,
     si_lanes: PairState<D, Lanes>,
-    acc: Vector<D>,
-    drho: Real,
+    count: usize,
+    acc: Partials<D>,
+    drho: Partials<1>,
+    wall_acc: Vector<D>,
+    wall_drho: Real,
+}
+
+impl<const D: usize> Sums<D> {
+    /// `du/dt` of the pairs summed so far, body forces excluded.
+    fn acceleration(&self) -> Vector<D> {
+        Vector(self.acc.total()) + self.wall_acc
+    }
 }
 
 impl<const D: usize> Interaction<D> for Forces<'_, D> {
@@ -155,20 +166,24 @@ impl<const D: usize> Interaction<D> for Forces<'_, D> {
         Sums {
             si,
             si_lanes: PairState::splat(&si),
-            acc: Vector::zero(),
-            drho: 0.0,
+            count: 0,
+            acc: Partials::ZERO,
+            drho: Partials::ZERO,
+            wall_acc: Vector::zero(),
+            wall_drho: 0.0,
         }
     }
     #[inline(always)]
     fn fluid(&self, _i: usize, j: usize, pair: &Pair<D>, acc: &mut Sums<D>) {
         let sj = PairState::of_fluid(self.fluid, j);
         let (a, d) = pair_terms(&acc.si, &sj, pair, &self.params, self.phys);
-        acc.acc += a;
-        acc.drho += d;
+        acc.acc.add_one(acc.count, a.0);
+        acc.drho.add_one(acc.count, [d]);
+        acc.count += 1;
     }
     const LANES: bool = true;
-    /// The pair terms of `LANES` neighbours at once, added in order: bitwise
-    /// [`Interaction::fluid`] for each.
+    /// The pair terms of `LANES` neighbours at once, added to the same partial sums:
+    /// bitwise [`Interaction::fluid`] for each.
     #[inline(always)]
     fn fluid_lanes(
         &self,
@@ -180,27 +195,27 @@ impl<const D: usize> Interaction<D> for Forces<'_, D> {
     ) {
         let sj = PairState::of_fluids(self.fluid, js, false);
         let (a, d) = pair_terms(&acc.si_lanes, &sj, pair, &self.params, self.phys);
-        for k in 0..n {
-            acc.acc += a.lane(k);
-            acc.drho += d.0[k];
-        }
+        debug_assert_eq!(acc.count % LANES, 0, "groups start at a multiple of LANES");
+        acc.acc.add_lanes(a.0, n);
+        acc.drho.add_lanes([d], n);
+        acc.count += n;
     }
     #[inline(always)]
     fn wall(&self, i: usize, w: usize, pair: &Pair<D>, acc: &mut Sums<D>) {
         let sw = mirror(&acc.si, &self.fluid.x[i], self.boundary, w, self.phys);
         let (a, d) = pair_terms(&acc.si, &sw, pair, &self.params, self.phys);
-        acc.acc += a;
-        acc.drho += d;
+        acc.wall_acc += a;
+        acc.wall_drho += d;
     }
     fn finish(&self, _i: usize, acc: Sums<D>) -> Rate<D> {
         Rate {
-            acc: acc.acc + self.phys.gravity,
-            drho: acc.drho,
+            acc: acc.acceleration() + self.phys.gravity,
+            drho: acc.drho.total()[0] + acc.wall_drho,
             dpsi: 0.0,
         }
     }
     fn acceleration(&self, acc: &Sums<D>) -> Option<Vector<D>> {
-        Some(acc.acc)
+        Some(acc.acceleration())
     }
 }
 

@@ -15,7 +15,7 @@
 
 use super::Physics;
 use crate::boundary::{mirror, PairState};
-use crate::math::{Lanes, Matrix, Real, Scalar, Vector, LANES};
+use crate::math::{Lanes, Matrix, Partials, Real, Scalar, Vector, LANES};
 use crate::pairloop::{Interaction, Pair};
 use crate::particles::{Boundary, Fluid};
 
@@ -106,15 +106,19 @@ pub struct GradientSweep<'a, const D: usize> {
     pub phys: &'a Physics<D>,
 }
 
-/// Accumulator: `M`, the raw pressure-gradient sum, the raw velocity-gradient sums, and
-/// particle `i`'s own state (also in every lane).
+/// Accumulator: `M` (by rows), the raw pressure-gradient sum and the raw velocity-gradient
+/// sums (by rows) over the `count` fluid neighbours so far, as interleaved sums
+/// ([`Partials`]); the same three over the walls; and particle `i`'s own state (also in
+/// every lane).
 #[derive(Clone, Copy, Debug)]
 pub struct GradAcc<const D: usize> {
     si: PairState<D>,
     si_lanes: PairState<D, Lanes>,
-    m: Matrix<D>,
-    p: Vector<D>,
-    u: Matrix<D>,
+    count: usize,
+    m: [Partials<D>; D],
+    p: Partials<D>,
+    u: [Partials<D>; D],
+    walls: (Matrix<D>, Vector<D>, Matrix<D>),
 }
 
 /// What one pair (or, `T = Lanes`, several) adds to the sums, with `g = V_j grad_i W_ij`:
@@ -139,16 +143,56 @@ fn pair_sums<const D: usize, T: Scalar>(
 }
 
 impl<const D: usize> GradAcc<D> {
-    /// Adds lane `k` of `s` (for `T = Real`, `k = 0`).
+    /// Adds the sums of the next fluid neighbour.
     #[inline(always)]
-    fn add<T: Scalar>(&mut self, s: &PairSums<D, T>, k: usize) {
+    fn add_one(&mut self, s: &PairSums<D, Real>) {
+        for a in 0..D {
+            self.m[a].add_one(self.count, s.0[a].0);
+            self.u[a].add_one(self.count, s.2[a].0);
+        }
+        self.p.add_one(self.count, s.1 .0);
+        self.count += 1;
+    }
+
+    /// Adds the sums of the next `n` fluid neighbours, one per lane.
+    #[inline(always)]
+    fn add_lanes(&mut self, s: &PairSums<D, Lanes>, n: usize) {
+        debug_assert_eq!(self.count % LANES, 0, "groups start at a multiple of LANES");
+        for a in 0..D {
+            self.m[a].add_lanes(s.0[a].0, n);
+            self.u[a].add_lanes(s.2[a].0, n);
+        }
+        self.p.add_lanes(s.1 .0, n);
+        self.count += n;
+    }
+
+    /// Adds the sums of a wall neighbour.
+    #[inline(always)]
+    fn add_wall(&mut self, s: &PairSums<D, Real>) {
+        let (m, p, u) = &mut self.walls;
         for a in 0..D {
             for b in 0..D {
-                self.m.0[a][b] += s.0[a][b].lanes()[k];
-                self.u.0[a][b] += s.2[a][b].lanes()[k];
+                m.0[a][b] += s.0[a][b];
+                u.0[a][b] += s.2[a][b];
             }
-            self.p[a] += s.1[a].lanes()[k];
+            p[a] += s.1[a];
         }
+    }
+
+    /// `M`, the raw pressure gradient and the raw velocity gradient over every pair.
+    fn totals(&self) -> (Matrix<D>, Vector<D>, Matrix<D>) {
+        let (wm, wp, wu) = &self.walls;
+        let rows = |r: &[Partials<D>; D], w: &Matrix<D>| {
+            Matrix(std::array::from_fn(|a| {
+                let t = r[a].total();
+                std::array::from_fn(|b| t[b] + w.0[a][b])
+            }))
+        };
+        (
+            rows(&self.m, wm),
+            Vector(self.p.total()) + *wp,
+            rows(&self.u, wu),
+        )
     }
 }
 
@@ -161,20 +205,21 @@ impl<const D: usize> Interaction<D> for GradientSweep<'_, D> {
         GradAcc {
             si,
             si_lanes: PairState::splat(&si),
-            m: Matrix::zero(),
-            p: Vector::zero(),
-            u: Matrix::zero(),
+            count: 0,
+            m: [Partials::ZERO; D],
+            p: Partials::ZERO,
+            u: [Partials::ZERO; D],
+            walls: (Matrix::zero(), Vector::zero(), Matrix::zero()),
         }
     }
     #[inline(always)]
     fn fluid(&self, _i: usize, j: usize, pair: &Pair<D>, acc: &mut GradAcc<D>) {
         let sj = PairState::of_fluid(self.fluid, j);
-        let s = pair_sums(&acc.si, &sj, pair);
-        acc.add(&s, 0);
+        acc.add_one(&pair_sums(&acc.si, &sj, pair));
     }
     const LANES: bool = true;
-    /// [`Interaction::fluid`] for `LANES` neighbours at once, added in order: bitwise the
-    /// same sums.
+    /// [`Interaction::fluid`] for `LANES` neighbours at once, added to the same partial
+    /// sums: bitwise the same sums.
     #[inline(always)]
     fn fluid_lanes(
         &self,
@@ -185,30 +230,27 @@ impl<const D: usize> Interaction<D> for GradientSweep<'_, D> {
         acc: &mut GradAcc<D>,
     ) {
         let sj = PairState::of_fluids(self.fluid, js, false);
-        let s = pair_sums(&acc.si_lanes, &sj, pair);
-        for k in 0..n {
-            acc.add(&s, k);
-        }
+        acc.add_lanes(&pair_sums(&acc.si_lanes, &sj, pair), n);
     }
     #[inline(always)]
     fn wall(&self, i: usize, w: usize, pair: &Pair<D>, acc: &mut GradAcc<D>) {
         let sw = mirror(&acc.si, &self.fluid.x[i], self.boundary, w, self.phys);
-        let s = pair_sums(&acc.si, &sw, pair);
-        acc.add(&s, 0);
+        acc.add_wall(&pair_sums(&acc.si, &sw, pair));
     }
     fn finish(&self, _i: usize, acc: GradAcc<D>) -> Gradients<D> {
-        let fill = (0..D).map(|a| acc.m.0[a][a]).sum::<Real>() / D as Real;
-        match correction_inverse(&acc.m) {
+        let (m, p, u) = acc.totals();
+        let fill = (0..D).map(|a| m.0[a][a]).sum::<Real>() / D as Real;
+        match correction_inverse(&m) {
             // gradhat = M^-1 g for each scalar; for the velocity rows: (M^-1 g_a)^T = g_a^T M^-T
             Some(inv) => Gradients {
-                p: inv.mul_vec(&acc.p),
-                u: acc.u * inv.transpose(),
+                p: inv.mul_vec(&p),
+                u: u * inv.transpose(),
                 corrected: true,
                 fill,
             },
             None => Gradients {
-                p: acc.p,
-                u: acc.u,
+                p,
+                u,
                 corrected: false,
                 fill,
             },

@@ -29,7 +29,7 @@ use super::riemann::{intermediate_velocity_with, star_with, Beta, Side};
 use super::{viscous_acceleration, Physics, Rate};
 use crate::boundary::{mirror, PairState};
 use crate::eos::Tait;
-use crate::math::{Lanes, Real, Scalar, Vector, LANES};
+use crate::math::{Lanes, Partials, Real, Scalar, Vector, LANES};
 use crate::pairloop::{Interaction, Pair};
 use crate::particles::{Boundary, Fluid};
 use serde::{Deserialize, Serialize};
@@ -230,9 +230,9 @@ pub struct Forces<'a, const D: usize> {
 }
 
 impl<const D: usize> Forces<'_, D> {
+    /// The pair terms of one pair with its Riemann sides.
     #[inline(always)]
-    #[allow(clippy::too_many_arguments)]
-    fn add(
+    fn terms(
         &self,
         si: &PairState<D>,
         sj: &PairState<D>,
@@ -240,9 +240,8 @@ impl<const D: usize> Forces<'_, D> {
         dp_eq: Real,
         e: &Vector<D>,
         pair: &Pair<D>,
-        acc: &mut PairTerms<D>,
-    ) {
-        let t = pair_terms(
+    ) -> PairTerms<D> {
+        pair_terms(
             si,
             sj,
             &sides.0,
@@ -253,19 +252,31 @@ impl<const D: usize> Forces<'_, D> {
             self.beta,
             self.cleaning.is_some(),
             self.phys,
-        );
-        acc.acc += t.acc;
-        acc.div += t.div;
+        )
     }
 }
 
 /// Accumulator of the force sweep: particle `i`'s own state and slopes (loaded once, also
-/// in every lane) and its sums.
+/// in every lane), the interleaved sums over its `count` fluid neighbours so far
+/// ([`Partials`]: `du/dt`, then `div`) and the sums over its walls.
 pub struct Sums<const D: usize> {
     si: PairState<D>,
     si_lanes: PairState<D, Lanes>,
     slopes_lanes: Option<Slopes<D, Lanes>>,
-    terms: PairTerms<D>,
+    count: usize,
+    acc: Partials<D>,
+    div: Partials<1>,
+    walls: PairTerms<D>,
+}
+
+impl<const D: usize> Sums<D> {
+    /// The sums over every pair so far.
+    fn total(&self) -> PairTerms<D> {
+        PairTerms {
+            acc: Vector(self.acc.total()) + self.walls.acc,
+            div: self.div.total()[0] + self.walls.div,
+        }
+    }
 }
 
 impl<const D: usize> Interaction<D> for Forces<'_, D> {
@@ -278,7 +289,10 @@ impl<const D: usize> Interaction<D> for Forces<'_, D> {
             si,
             si_lanes: PairState::splat(&si),
             slopes_lanes: self.gradients.map(|g| Slopes::splat(&Slopes::of(&g[i]))),
-            terms: PairTerms {
+            count: 0,
+            acc: Partials::ZERO,
+            div: Partials::ZERO,
+            walls: PairTerms {
                 acc: Vector::zero(),
                 div: 0.0,
             },
@@ -311,11 +325,14 @@ impl<const D: usize> Interaction<D> for Forces<'_, D> {
                 self.phys.eos.rho0 * self.phys.gravity.dot(&x_ji),
             ),
         };
-        self.add(&si, &sj, sides, dp_eq, &e, pair, &mut acc.terms);
+        let t = self.terms(&si, &sj, sides, dp_eq, &e, pair);
+        acc.acc.add_one(acc.count, t.acc.0);
+        acc.div.add_one(acc.count, [t.div]);
+        acc.count += 1;
     }
     const LANES: bool = true;
-    /// [`Interaction::fluid`] for `LANES` neighbours at once, added in order: bitwise the
-    /// same sums.
+    /// [`Interaction::fluid`] for `LANES` neighbours at once, added to the same partial
+    /// sums: bitwise the same sums.
     #[inline(always)]
     fn fluid_lanes(
         &self,
@@ -359,10 +376,10 @@ impl<const D: usize> Interaction<D> for Forces<'_, D> {
             self.cleaning.is_some(),
             self.phys,
         );
-        for k in 0..n {
-            acc.terms.acc += t.acc.lane(k);
-            acc.terms.div += t.div.0[k];
-        }
+        debug_assert_eq!(acc.count % LANES, 0, "groups start at a multiple of LANES");
+        acc.acc.add_lanes(t.acc.0, n);
+        acc.div.add_lanes([t.div], n);
+        acc.count += n;
     }
     #[inline(always)]
     fn wall(&self, i: usize, w: usize, pair: &Pair<D>, acc: &mut Sums<D>) {
@@ -372,18 +389,12 @@ impl<const D: usize> Interaction<D> for Forces<'_, D> {
         // no reconstruction across walls: first-order mirrored states, whose pressure
         // differs from the particle's by the hydrostatic correction alone
         let dp_eq = sw.p - si.p;
-        self.add(
-            &si,
-            &sw,
-            first_order_sides(&si, &sw, &e),
-            dp_eq,
-            &e,
-            pair,
-            &mut acc.terms,
-        );
+        let t = self.terms(&si, &sw, first_order_sides(&si, &sw, &e), dp_eq, &e, pair);
+        acc.walls.acc += t.acc;
+        acc.walls.div += t.div;
     }
     fn finish(&self, i: usize, acc: Sums<D>) -> Rate<D> {
-        let acc = acc.terms;
+        let acc = acc.total();
         let rho = self.fluid.rho[i];
         let dpsi = match self.cleaning {
             Some(c) => {
@@ -400,7 +411,7 @@ impl<const D: usize> Interaction<D> for Forces<'_, D> {
         }
     }
     fn acceleration(&self, acc: &Sums<D>) -> Option<Vector<D>> {
-        Some(acc.terms.acc)
+        Some(acc.total().acc)
     }
 }
 
