@@ -356,7 +356,9 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
 
     /// Pressure from the EOS, neighbour grids, rates of the current state.
     pub fn evaluate(&mut self) {
+        let t = Instant::now();
         self.update_pressure();
+        self.clock.integration += t.elapsed().as_secs_f64();
         let t = Instant::now();
         let moving_walls = self.walls.iter().any(|w| w.moving) || !self.bodies.is_empty();
         if moving_walls {
@@ -566,7 +568,7 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
                 self.dt = t - self.time;
             }
             self.step();
-            if let Some(reason) = self.check_stability() {
+            if let Some(reason) = self.timed_stability_check() {
                 return Err(reason);
             }
         }
@@ -595,6 +597,14 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
             retain(&mut self.half.psi, &keep);
             self.lost += removed as u64;
         }
+    }
+
+    /// [`Simulation::check_stability`], its time counted as integration.
+    fn timed_stability_check(&mut self) -> Option<String> {
+        let t = Instant::now();
+        let unstable = self.check_stability();
+        self.clock.integration += t.elapsed().as_secs_f64();
+        unstable
     }
 
     /// `Some(reason)` when the state is unphysical: a non-finite value, a speed above the
@@ -952,10 +962,7 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
                 particles: self.fluid.len(),
                 wall_seconds: start.elapsed().as_secs_f64(),
             });
-            let t_check = Instant::now();
-            let unstable = self.check_stability();
-            self.clock.integration += t_check.elapsed().as_secs_f64();
-            if let Some(reason) = unstable {
+            if let Some(reason) = self.timed_stability_check() {
                 status = format!("unstable: {reason}");
                 // keep the bad state for inspection as one more snapshot; the last
                 // checkpoint stays the last good state
