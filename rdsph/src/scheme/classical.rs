@@ -14,9 +14,9 @@
 //! of the hydrostatic density gradient. Walls enter through the mirrored states of
 //! [`crate::boundary`], with the same pair function.
 
-use super::{viscous_acceleration, Physics, Rate};
+use super::{viscous_acceleration, ForceSums, Physics, Rate};
 use crate::boundary::{mirror, PairState};
-use crate::math::{Lanes, Partials, Real, Scalar, Vector, LANES};
+use crate::math::{Lanes, Real, Scalar, Vector, LANES};
 use crate::pairloop::{Interaction, Pair};
 use crate::particles::{Boundary, Fluid};
 use serde::{Deserialize, Serialize};
@@ -138,23 +138,11 @@ impl<'a, const D: usize> Forces<'a, D> {
 }
 
 /// Accumulator of the classical sweep: particle `i`'s own state (loaded once, also in
-/// every lane), the interleaved sums over its `count` fluid neighbours so far
-/// ([`Partials`]) and the sums over its walls.
+/// every lane) and its sums of `du/dt` and `drho/dt`.
 pub struct Sums<const D: usize> {
     si: PairState<D>,
     si_lanes: PairState<D, Lanes>,
-    count: usize,
-    acc: Partials<D>,
-    drho: Partials<1>,
-    wall_acc: Vector<D>,
-    wall_drho: Real,
-}
-
-impl<const D: usize> Sums<D> {
-    /// `du/dt` of the pairs summed so far, body forces excluded.
-    fn acceleration(&self) -> Vector<D> {
-        Vector(self.acc.total()) + self.wall_acc
-    }
+    sums: ForceSums<D>,
 }
 
 impl<const D: usize> Interaction<D> for Forces<'_, D> {
@@ -166,20 +154,14 @@ impl<const D: usize> Interaction<D> for Forces<'_, D> {
         Sums {
             si,
             si_lanes: PairState::splat(&si),
-            count: 0,
-            acc: Partials::ZERO,
-            drho: Partials::ZERO,
-            wall_acc: Vector::zero(),
-            wall_drho: 0.0,
+            sums: ForceSums::default(),
         }
     }
     #[inline(always)]
     fn fluid(&self, _i: usize, j: usize, pair: &Pair<D>, acc: &mut Sums<D>) {
         let sj = PairState::of_fluid(self.fluid, j);
         let (a, d) = pair_terms(&acc.si, &sj, pair, &self.params, self.phys);
-        acc.acc.add_one(acc.count, a.0);
-        acc.drho.add_one(acc.count, [d]);
-        acc.count += 1;
+        acc.sums.add_fluid(a, d);
     }
     const LANES: bool = true;
     /// The pair terms of `LANES` neighbours at once, added to the same partial sums:
@@ -195,27 +177,24 @@ impl<const D: usize> Interaction<D> for Forces<'_, D> {
     ) {
         let sj = PairState::of_fluids(self.fluid, js, false);
         let (a, d) = pair_terms(&acc.si_lanes, &sj, pair, &self.params, self.phys);
-        debug_assert_eq!(acc.count % LANES, 0, "groups start at a multiple of LANES");
-        acc.acc.add_lanes(a.0, n);
-        acc.drho.add_lanes([d], n);
-        acc.count += n;
+        acc.sums.add_fluid_lanes(a, d, n);
     }
     #[inline(always)]
     fn wall(&self, i: usize, w: usize, pair: &Pair<D>, acc: &mut Sums<D>) {
         let sw = mirror(&acc.si, &self.fluid.x[i], self.boundary, w, self.phys);
         let (a, d) = pair_terms(&acc.si, &sw, pair, &self.params, self.phys);
-        acc.wall_acc += a;
-        acc.wall_drho += d;
+        acc.sums.add_wall(a, d);
     }
     fn finish(&self, _i: usize, acc: Sums<D>) -> Rate<D> {
+        let (a, drho) = acc.sums.total();
         Rate {
-            acc: acc.acceleration() + self.phys.gravity,
-            drho: acc.drho.total()[0] + acc.wall_drho,
+            acc: a + self.phys.gravity,
+            drho,
             dpsi: 0.0,
         }
     }
     fn acceleration(&self, acc: &Sums<D>) -> Option<Vector<D>> {
-        Some(acc.acceleration())
+        Some(acc.sums.total().0)
     }
 }
 

@@ -27,7 +27,7 @@ pub mod shifting;
 use crate::boundary::PairState;
 use crate::eos::Tait;
 use crate::kernel::Kernel;
-use crate::math::{Real, Scalar, Vector};
+use crate::math::{Lanes, Partials, Real, Scalar, Vector, LANES};
 use crate::pairloop::{gather, wall_loads, Neighbourhood, Pair};
 use crate::particles::{Boundary, Fluid};
 use serde::{Deserialize, Serialize};
@@ -41,6 +41,66 @@ pub struct Rate<const D: usize> {
     pub drho: Real,
     /// `dpsi/dt` (Pa/s).
     pub dpsi: Real,
+}
+
+/// The sums of a force sweep: `du/dt` and one scalar rate (classical: `drho/dt`,
+/// R-div(u): `div`). Over the fluid neighbours they are interleaved sums ([`Partials`]:
+/// the one-pair and the lane path add the same terms to the same lanes, so both give the
+/// same bits); over the walls, which a sweep visits after the fluid, plain sums.
+#[derive(Clone, Copy, Debug)]
+pub struct ForceSums<const D: usize> {
+    /// Fluid neighbours added so far.
+    count: usize,
+    acc: Partials<D>,
+    rate: Partials<1>,
+    wall_acc: Vector<D>,
+    wall_rate: Real,
+}
+
+impl<const D: usize> Default for ForceSums<D> {
+    fn default() -> Self {
+        Self {
+            count: 0,
+            acc: Partials::ZERO,
+            rate: Partials::ZERO,
+            wall_acc: Vector::zero(),
+            wall_rate: 0.0,
+        }
+    }
+}
+
+impl<const D: usize> ForceSums<D> {
+    /// Adds the terms of the next fluid neighbour.
+    #[inline(always)]
+    pub fn add_fluid(&mut self, acc: Vector<D>, rate: Real) {
+        self.acc.add_one(self.count, acc.0);
+        self.rate.add_one(self.count, [rate]);
+        self.count += 1;
+    }
+
+    /// Adds the terms of the next `n` fluid neighbours, one per lane.
+    #[inline(always)]
+    pub fn add_fluid_lanes(&mut self, acc: Vector<D, Lanes>, rate: Lanes, n: usize) {
+        debug_assert_eq!(self.count % LANES, 0, "groups start at a multiple of LANES");
+        self.acc.add_lanes(acc.0, n);
+        self.rate.add_lanes([rate], n);
+        self.count += n;
+    }
+
+    /// Adds the terms of a wall neighbour.
+    #[inline(always)]
+    pub fn add_wall(&mut self, acc: Vector<D>, rate: Real) {
+        self.wall_acc += acc;
+        self.wall_rate += rate;
+    }
+
+    /// `du/dt` and the scalar rate over every pair so far.
+    pub fn total(&self) -> (Vector<D>, Real) {
+        (
+            Vector(self.acc.total()) + self.wall_acc,
+            self.rate.total()[0] + self.wall_rate,
+        )
+    }
 }
 
 /// Physical constants every scheme needs.

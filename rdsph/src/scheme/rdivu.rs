@@ -26,10 +26,10 @@
 use super::gradient::{Gradients, Slopes};
 use super::muscl::{normal_velocity_gradient, reconstruct};
 use super::riemann::{intermediate_velocity_with, star_with, Beta, Side};
-use super::{viscous_acceleration, Physics, Rate};
+use super::{viscous_acceleration, ForceSums, Physics, Rate};
 use crate::boundary::{mirror, PairState};
 use crate::eos::Tait;
-use crate::math::{Lanes, Partials, Real, Scalar, Vector, LANES};
+use crate::math::{Lanes, Real, Scalar, Vector, LANES};
 use crate::pairloop::{Interaction, Pair};
 use crate::particles::{Boundary, Fluid};
 use serde::{Deserialize, Serialize};
@@ -257,26 +257,12 @@ impl<const D: usize> Forces<'_, D> {
 }
 
 /// Accumulator of the force sweep: particle `i`'s own state and slopes (loaded once, also
-/// in every lane), the interleaved sums over its `count` fluid neighbours so far
-/// ([`Partials`]: `du/dt`, then `div`) and the sums over its walls.
+/// in every lane) and its sums of `du/dt` and `div`.
 pub struct Sums<const D: usize> {
     si: PairState<D>,
     si_lanes: PairState<D, Lanes>,
     slopes_lanes: Option<Slopes<D, Lanes>>,
-    count: usize,
-    acc: Partials<D>,
-    div: Partials<1>,
-    walls: PairTerms<D>,
-}
-
-impl<const D: usize> Sums<D> {
-    /// The sums over every pair so far.
-    fn total(&self) -> PairTerms<D> {
-        PairTerms {
-            acc: Vector(self.acc.total()) + self.walls.acc,
-            div: self.div.total()[0] + self.walls.div,
-        }
-    }
+    sums: ForceSums<D>,
 }
 
 impl<const D: usize> Interaction<D> for Forces<'_, D> {
@@ -289,13 +275,7 @@ impl<const D: usize> Interaction<D> for Forces<'_, D> {
             si,
             si_lanes: PairState::splat(&si),
             slopes_lanes: self.gradients.map(|g| Slopes::splat(&Slopes::of(&g[i]))),
-            count: 0,
-            acc: Partials::ZERO,
-            div: Partials::ZERO,
-            walls: PairTerms {
-                acc: Vector::zero(),
-                div: 0.0,
-            },
+            sums: ForceSums::default(),
         }
     }
     #[inline(always)]
@@ -326,9 +306,7 @@ impl<const D: usize> Interaction<D> for Forces<'_, D> {
             ),
         };
         let t = self.terms(&si, &sj, sides, dp_eq, &e, pair);
-        acc.acc.add_one(acc.count, t.acc.0);
-        acc.div.add_one(acc.count, [t.div]);
-        acc.count += 1;
+        acc.sums.add_fluid(t.acc, t.div);
     }
     const LANES: bool = true;
     /// [`Interaction::fluid`] for `LANES` neighbours at once, added to the same partial
@@ -376,10 +354,7 @@ impl<const D: usize> Interaction<D> for Forces<'_, D> {
             self.cleaning.is_some(),
             self.phys,
         );
-        debug_assert_eq!(acc.count % LANES, 0, "groups start at a multiple of LANES");
-        acc.acc.add_lanes(t.acc.0, n);
-        acc.div.add_lanes([t.div], n);
-        acc.count += n;
+        acc.sums.add_fluid_lanes(t.acc, t.div, n);
     }
     #[inline(always)]
     fn wall(&self, i: usize, w: usize, pair: &Pair<D>, acc: &mut Sums<D>) {
@@ -390,28 +365,27 @@ impl<const D: usize> Interaction<D> for Forces<'_, D> {
         // differs from the particle's by the hydrostatic correction alone
         let dp_eq = sw.p - si.p;
         let t = self.terms(&si, &sw, first_order_sides(&si, &sw, &e), dp_eq, &e, pair);
-        acc.walls.acc += t.acc;
-        acc.walls.div += t.div;
+        acc.sums.add_wall(t.acc, t.div);
     }
     fn finish(&self, i: usize, acc: Sums<D>) -> Rate<D> {
-        let acc = acc.total();
+        let (a, div) = acc.sums.total();
         let rho = self.fluid.rho[i];
         let dpsi = match self.cleaning {
             Some(c) => {
                 let c0 = self.phys.eos.c0;
                 let speed = c.speed(self.fluid.p[i], rho, c0);
-                rho * c0 * c0 * acc.div - self.fluid.psi[i] * c.rate(speed, self.phys.h)
+                rho * c0 * c0 * div - self.fluid.psi[i] * c.rate(speed, self.phys.h)
             }
             None => 0.0,
         };
         Rate {
-            acc: acc.acc + self.phys.gravity,
-            drho: rho * acc.div,
+            acc: a + self.phys.gravity,
+            drho: rho * div,
             dpsi,
         }
     }
     fn acceleration(&self, acc: &Sums<D>) -> Option<Vector<D>> {
-        Some(acc.total().acc)
+        Some(acc.sums.total().0)
     }
 }
 
