@@ -53,11 +53,13 @@ fn resume(dir: &Path, extra: &[&str]) -> std::process::Output {
         .unwrap()
 }
 
-/// The uninterrupted run, computed once per test binary.
+/// The uninterrupted run, computed once per test binary. It lives in cargo's scratch
+/// folder for integration tests (under `target/`, replaced by the next run), so that no
+/// run leaves a folder behind in the system's temporary directory.
 fn reference() -> &'static Path {
     static REF: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
     REF.get_or_init(|| {
-        let p = std::env::temp_dir().join(format!("rdsph_resume_{}_reference", std::process::id()));
+        let p = Path::new(env!("CARGO_TARGET_TMPDIR")).join("resume_reference");
         let _ = std::fs::remove_dir_all(&p);
         let status = start(&p).wait().unwrap();
         assert!(status.success(), "reference run failed");
