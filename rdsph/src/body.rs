@@ -347,6 +347,7 @@ mod tests {
         for (x, y) in [(0.05, 0.05), (0.95, 0.45)] {
             b.x.push(Vector([x, y]));
             b.normal.push(Vector([0.0, -1.0]));
+            b.depth.push(0.05);
             b.v.push(Vector::zero());
             b.a.push(Vector::zero());
             b.volume.push(1e-2);

@@ -145,6 +145,68 @@ pub fn mirror<const D: usize>(
     }
 }
 
+/// How far a particle centre may be behind a wall surface before the guard acts, in
+/// particle spacings. Near a wall the centres hover about the surface within a few
+/// hundredths of `dx`, up to 0.27 `dx` in the cavity at L/dx = 90, and the mirrored states
+/// push them back; a quarter spacing lets that be and stops a particle well before the
+/// first layer of the wall (half a spacing behind the surface).
+pub const KEEP_OUT_MARGIN: Real = 0.25;
+
+/// How far a fluid particle at `x` is behind the line `margin` (m) behind the wall surface,
+/// and the wall particle that says so: the nearest of the boundary particles `walls` (`w`
+/// owns the points nearer to it than to any other, a Voronoi cell of the wall), if `x` lies
+/// behind that line of `w`, `(x - x_w) . n_w < depth_w - margin`. Returns `(distance
+/// behind the line (m), w)`, or `None` when `x` is in front of it.
+///
+/// Why: the mirrored states give no restoring force to a particle inside a wall. Every
+/// wall neighbour mirrors the particle's own state, so at `r` from a wall particle the
+/// pressure push is the same whether the particle is in front of it or behind it; once a
+/// particle is behind the first layer the pushes from the layers around it cancel, and
+/// the flow can carry it through the wall (docs/validation.md, the L/dx = 60 cavity).
+/// [`crate::Simulation`] puts such a particle back on the surface ([`keep_out`]).
+pub fn penetration<const D: usize>(
+    x: &Vector<D>,
+    walls: impl IntoIterator<Item = usize>,
+    b: &Boundary<D>,
+    margin: Real,
+) -> Option<(Real, usize)> {
+    let mut best = (Real::INFINITY, usize::MAX);
+    for w in walls {
+        let r2 = (*x - b.x[w]).norm2();
+        if r2 < best.0 {
+            best = (r2, w);
+        }
+    }
+    let w = best.1;
+    if w == usize::MAX {
+        return None;
+    }
+    let behind = b.depth[w] - margin - (*x - b.x[w]).dot(&b.normal[w]);
+    (behind > 0.0).then_some((behind, w))
+}
+
+/// Puts a fluid particle that is `behind` metres behind the guard's line of wall particle
+/// `w` ([`penetration`]) back on that line, and takes from each of its velocities `vs` the
+/// part that still moves it into the wall relative to the wall (the normal part of
+/// `v - v_w` where it is negative). A safety net for the rare particle that the pair
+/// forces let in: it does not act on a particle in front of the walls.
+pub fn keep_out<const D: usize>(
+    x: &mut Vector<D>,
+    vs: &mut [&mut Vector<D>],
+    behind: Real,
+    w: usize,
+    b: &Boundary<D>,
+) {
+    let n = b.normal[w];
+    *x += n * behind;
+    for v in vs.iter_mut() {
+        let into = (**v - b.v[w]).dot(&n);
+        if into < 0.0 {
+            **v -= n * into;
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -165,6 +227,7 @@ mod tests {
         Boundary {
             x: vec![Vector([0.0, -0.01])],
             normal: vec![Vector([0.0, 1.0])],
+            depth: vec![0.005],
             v: vec![vw],
             a: vec![Vector::zero()],
             volume: vec![1e-4],
@@ -210,6 +273,92 @@ mod tests {
         let tense = PairState { p: -30.0, ..si };
         let s = mirror(&tense, &xi_below, &b, 0, &phys(g, WallPressure::NoTension));
         assert_eq!(s.p, -30.0);
+    }
+
+    /// A tank corner of two walls three layers thick (`dx = 0.1`, bed `y < 0`, right wall
+    /// `x > 1`), laid by the case geometry.
+    fn corner() -> Boundary<2> {
+        let faces = [[false, true], [true, false], [false, false]];
+        let (x, normal, depth) = crate::case::geometry::box_wall::<2>(
+            &Vector([0.0, 0.0]),
+            &Vector([1.0, 1.0]),
+            faces,
+            3,
+            0.1,
+        );
+        let n = x.len();
+        Boundary {
+            x,
+            normal,
+            depth,
+            v: vec![Vector([0.0, 0.0]); n],
+            a: vec![Vector::zero(); n],
+            volume: vec![0.01; n],
+            group: vec![0; n],
+            slip: vec![Slip::Free; n],
+        }
+    }
+
+    #[test]
+    fn penetration_is_the_depth_behind_the_nearest_wall_surface() {
+        let b = corner();
+        let all = || 0..b.len();
+        // in the fluid, however close to the walls or the corner: nothing
+        for x in [
+            [0.5, 0.5],
+            [0.5, 0.001],
+            [0.999, 0.5],
+            [0.999, 0.001],
+            [0.95, 0.03],
+        ] {
+            assert_eq!(penetration(&Vector(x), all(), &b, 0.0), None, "{x:?}");
+        }
+        // behind the bed, in the first and the third layer, and behind the right wall
+        for (x, behind) in [
+            ([0.52, -0.03], 0.03),
+            ([0.47, -0.27], 0.27),
+            ([1.13, 0.6], 0.13),
+        ] {
+            let (d, w) = penetration(&Vector(x), all(), &b, 0.0).expect("inside");
+            assert!(
+                (d - behind).abs() < 1e-12,
+                "{x:?}: {d} behind, not {behind}"
+            );
+            let back = Vector(x) + b.normal[w] * d;
+            assert!(back[0] <= 1.0 + 1e-12 && back[1] >= -1e-12, "{back:?}");
+            // with a margin: only what is beyond it
+            let m = 0.02;
+            let (d, _) = penetration(&Vector(x), all(), &b, m).expect("beyond the margin");
+            assert!((d - (behind - m)).abs() < 1e-12);
+        }
+        // within the margin: nothing
+        assert_eq!(penetration(&Vector([0.52, -0.03]), all(), &b, 0.04), None);
+        // inside the corner block: put back on the fluid side of the corner
+        let x = Vector([1.04, -0.04]);
+        let (d, w) = penetration(&x, all(), &b, 0.0).expect("inside");
+        let back = x + b.normal[w] * d;
+        assert!(back[0] <= 1.0 + 1e-12 && back[1] >= -1e-12, "{back:?}");
+        // no wall listed: nothing to say
+        assert_eq!(penetration(&Vector([0.5, -0.03]), 0..0, &b, 0.0), None);
+    }
+
+    #[test]
+    fn keep_out_restores_the_surface_and_stops_the_approach_only() {
+        let mut b = corner();
+        let x0 = Vector([0.52, -0.03]);
+        let (d, w) = penetration(&x0, 0..b.len(), &b, 0.0).unwrap();
+        let (mut x, mut v1, mut v2) = (x0, Vector([0.3, -2.0]), Vector([0.3, 0.5]));
+        keep_out(&mut x, &mut [&mut v1, &mut v2], d, w, &b);
+        assert!((x[1]).abs() < 1e-12 && x[0] == x0[0], "{x:?}");
+        // the approach is removed, the tangential velocity and a receding one are kept
+        assert_eq!(v1.0, [0.3, 0.0]);
+        assert_eq!(v2.0, [0.3, 0.5]);
+        assert_eq!(penetration(&x, 0..b.len(), &b, 0.0), None);
+        // relative to a moving wall (a bed rising at 1 m/s): no slower than the bed
+        b.v.iter_mut().for_each(|v| *v = Vector([0.0, 1.0]));
+        let (mut x, mut v) = (x0, Vector([0.3, 0.5]));
+        keep_out(&mut x, &mut [&mut v], d, w, &b);
+        assert_eq!(v.0, [0.3, 1.0]);
     }
 
     #[test]

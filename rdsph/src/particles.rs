@@ -96,6 +96,10 @@ pub struct Boundary<const D: usize> {
     pub x: Vec<Vector<D>>,
     /// Unit normal pointing out of the solid, into the fluid.
     pub normal: Vec<Vector<D>>,
+    /// Distance from the particle to the wall surface along `normal` (m): `(k + 1/2) dx` in
+    /// layer `k` of a flat wall. The surface point `x + depth normal` is where fluid
+    /// particles are kept out from ([`crate::boundary::penetration`]).
+    pub depth: Vec<Real>,
     /// Wall velocity `v_w` (m/s).
     pub v: Vec<Vector<D>>,
     /// Wall acceleration `a_w` (m/s^2).
@@ -121,6 +125,7 @@ impl<const D: usize> Boundary<D> {
     pub fn permute(&mut self, perm: &[u32]) {
         permute(&mut self.x, perm);
         permute(&mut self.normal, perm);
+        permute(&mut self.depth, perm);
         permute(&mut self.v, perm);
         permute(&mut self.a, perm);
         permute(&mut self.volume, perm);

@@ -228,6 +228,9 @@ pub struct Simulation<const D: usize, K: Kernel<D>> {
     dt_first: Real,
     /// Fluid particles removed for leaving the domain.
     pub lost: u64,
+    /// Times a fluid particle was put back on a wall surface it had crossed
+    /// ([`Simulation::keep_out_of_walls`]).
+    pub wall_returns: u64,
     limits: StepLimits,
     domain: (Vector<D>, Vector<D>),
 }
@@ -313,6 +316,7 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
             clock: Timings::default(),
             dt_first: 0.0,
             lost: 0,
+            wall_returns: 0,
             limits,
             domain: (
                 Vector::from_slice(&case.domain.min),
@@ -494,6 +498,7 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
             b.kick_drift(self.time, dt);
             b.place(&mut self.boundary);
         }
+        self.keep_out_of_walls();
         self.remove_exited();
         let t2 = Instant::now();
         self.clock.integration += (t2 - t1).as_secs_f64();
@@ -573,6 +578,42 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
             }
         }
         Ok(())
+    }
+
+    /// Puts every fluid particle that the drift carried more than
+    /// [`crate::boundary::KEEP_OUT_MARGIN`] spacings behind a wall surface back to that
+    /// distance and stops its approach ([`crate::boundary::penetration`], [`crate::boundary::keep_out`]):
+    /// the velocity of the rate evaluation and the half-step one the last kick starts from.
+    /// The walls looked at are each particle's listed wall neighbours (those of the last
+    /// list build, within the support plus the skin then; the nearest wall particle of a
+    /// particle that crossed a surface since is among them unless it moved a skin since).
+    /// Each particle changes only itself, so this too is the same for any thread count.
+    fn keep_out_of_walls(&mut self) {
+        if self.boundary.is_empty() || self.list.built_at().len() != self.fluid.len() {
+            return;
+        }
+        let (list, b) = (&self.list, &self.boundary);
+        let margin = crate::boundary::KEEP_OUT_MARGIN * self.phys.dx;
+        let returned: u64 = (
+            &mut self.fluid.x[..],
+            &mut self.fluid.v[..],
+            &mut self.half.v[..],
+        )
+            .into_par_iter()
+            .enumerate()
+            .with_min_len(4096)
+            .map(|(i, (x, v, hv))| {
+                let walls = list.walls(i).iter().map(|&w| w as usize);
+                match crate::boundary::penetration(x, walls, b, margin) {
+                    Some((behind, w)) => {
+                        crate::boundary::keep_out(x, &mut [v, hv], behind, w, b);
+                        1
+                    }
+                    None => 0,
+                }
+            })
+            .sum();
+        self.wall_returns += returned;
     }
 
     /// Removes fluid particles outside the domain (or leaves them for the stability check
@@ -1046,6 +1087,7 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
             file: file.to_string(),
             steps: self.steps,
             lost: self.lost,
+            wall_returns: self.wall_returns,
             n_out: state.n_out,
             pvd: out.snapshots().iter().map(|p| p.1.clone()).collect(),
             csv: out.csv_sizes(),
@@ -1131,6 +1173,7 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
         }
         sim.steps = meta.steps;
         sim.lost = meta.lost;
+        sim.wall_returns = meta.wall_returns;
         sim.fluid = st.fluid;
         sim.rates = st.rates;
         sim.boundary.x = st.bx;
@@ -1304,6 +1347,7 @@ fn run_generic<const D: usize, K: Kernel<D>>(
         boundary_particles: sim.boundary.len(),
         final_particles: particles,
         lost_particles: sim.lost,
+        wall_returns: sim.wall_returns,
         steps: sim.steps,
         final_time: sim.time,
         wall_seconds: 0.0,
@@ -1327,6 +1371,7 @@ fn run_generic<const D: usize, K: Kernel<D>>(
     summary.final_time = sim.time;
     summary.final_particles = sim.fluid.len();
     summary.lost_particles = sim.lost;
+    summary.wall_returns = sim.wall_returns;
     summary.neighbour_list_builds = sim.list_builds - builds0;
     summary.wall_seconds = wall;
     summary.particle_steps_per_second = if wall > 0.0 {

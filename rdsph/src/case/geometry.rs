@@ -94,7 +94,7 @@ pub fn build<const D: usize>(case: &Case, eos: &Tait, file: &str) -> Result<Setu
     let mut walls = Vec::new();
     for (n, w) in case.wall.iter().enumerate() {
         let layers = case.wall_layers(w);
-        let (pts, normals) = if let Some(b) = &w.boxed {
+        let (pts, normals, depths) = if let Some(b) = &w.boxed {
             box_wall::<D>(&vector(&b.min), &vector(&b.max), faces_of(w), layers, dx)
         } else {
             let side_left = w.fluid_side.as_deref() == Some("left");
@@ -105,10 +105,11 @@ pub fn build<const D: usize>(case: &Case, eos: &Tait, file: &str) -> Result<Setu
                 .iter()
                 .map(|p| [p[0], p[1]])
                 .collect();
-            let (p2, n2) = polyline_wall(&verts, side_left, layers, dx);
+            let (p2, n2, d2) = polyline_wall(&verts, side_left, layers, dx);
             (
                 p2.iter().map(|p| vector::<D>(p)).collect(),
                 n2.iter().map(|p| vector::<D>(p)).collect(),
+                d2,
             )
         };
         if pts.is_empty() {
@@ -126,8 +127,7 @@ pub fn build<const D: usize>(case: &Case, eos: &Tait, file: &str) -> Result<Setu
         add_group(
             &mut boundary,
             &mut walls,
-            pts,
-            normals,
+            (pts, normals, depths),
             vol,
             w.slip,
             WallInfo {
@@ -139,7 +139,7 @@ pub fn build<const D: usize>(case: &Case, eos: &Tait, file: &str) -> Result<Setu
     }
     for (n, b) in case.body.iter().enumerate() {
         let layers = b.layers.expect("resolved");
-        let (pts, normals) = body_particles::<D>(b, layers, dx);
+        let (pts, normals, depths) = body_particles::<D>(b, layers, dx);
         if pts.is_empty() {
             return Err(CaseError::new(
                 file,
@@ -152,8 +152,7 @@ pub fn build<const D: usize>(case: &Case, eos: &Tait, file: &str) -> Result<Setu
         add_group(
             &mut boundary,
             &mut walls,
-            pts,
-            normals,
+            (pts, normals, depths),
             vol,
             b.slip,
             WallInfo {
@@ -183,21 +182,21 @@ pub fn build<const D: usize>(case: &Case, eos: &Tait, file: &str) -> Result<Setu
     })
 }
 
-/// Appends the particles of one wall or body as group `walls.len()`, moving at `info`'s
-/// velocity, and its `info`.
+/// Appends the particles of one wall or body (positions, normals and depths below the
+/// surface) as group `walls.len()`, moving at `info`'s velocity, and its `info`.
 fn add_group<const D: usize>(
     boundary: &mut Boundary<D>,
     walls: &mut Vec<WallInfo<D>>,
-    pts: Vec<Vector<D>>,
-    normals: Vec<Vector<D>>,
+    (pts, normals, depths): (Vec<Vector<D>>, Vec<Vector<D>>, Vec<Real>),
     volume: Real,
     slip: crate::particles::Slip,
     info: WallInfo<D>,
 ) {
     let group = walls.len() as u16;
-    for (x, nrm) in pts.into_iter().zip(normals) {
+    for ((x, nrm), depth) in pts.into_iter().zip(normals).zip(depths) {
         boundary.x.push(x);
         boundary.normal.push(nrm);
+        boundary.depth.push(depth);
         boundary.v.push(info.velocity);
         boundary.a.push(Vector::zero());
         boundary.volume.push(volume);
@@ -216,20 +215,21 @@ pub fn body_particles<const D: usize>(
     b: &BodyConfig,
     layers: usize,
     dx: Real,
-) -> (Vec<Vector<D>>, Vec<Vector<D>>) {
+) -> (Vec<Vector<D>>, Vec<Vector<D>>, Vec<Real>) {
     if let Some(mut v) = b.outline() {
         v.push(v[0]);
-        let (p, n) = polyline_wall(&v, false, layers, dx);
+        let (p, n, d) = polyline_wall(&v, false, layers, dx);
         return (
             p.iter().map(|q| vector::<D>(q)).collect(),
             n.iter().map(|q| vector::<D>(q)).collect(),
+            d,
         );
     }
     let bx = b.boxed.as_ref().expect("validated");
     let (min, max) = (vector::<D>(&bx.min), vector::<D>(&bx.max));
     let axes: Vec<Vec<Real>> = (0..D).map(|k| axis_points(min[k], max[k], dx)).collect();
     let depth = layers as Real * dx;
-    let (mut pts, mut normals) = (Vec::new(), Vec::new());
+    let (mut pts, mut normals, mut depths) = (Vec::new(), Vec::new(), Vec::new());
     tensor::<D>(&axes, |p| {
         let dist: Vec<(Real, Vector<D>)> = (0..D)
             .flat_map(|k| {
@@ -246,9 +246,10 @@ pub fn body_particles<const D: usize>(
                 .fold(Vector::zero(), |s, d| s + d.1);
             pts.push(p);
             normals.push(n.normalized());
+            depths.push(near);
         }
     });
-    (pts, normals)
+    (pts, normals, depths)
 }
 
 /// Removes the fluid particles inside a body or closer than `dx/4` to its surface, where
@@ -423,7 +424,7 @@ pub fn box_wall<const D: usize>(
     faces: [[bool; 2]; 3],
     layers: usize,
     dx: Real,
-) -> (Vec<Vector<D>>, Vec<Vector<D>>) {
+) -> (Vec<Vector<D>>, Vec<Vector<D>>, Vec<Real>) {
     let axes: Vec<Vec<Real>> = (0..D)
         .map(|k| {
             let mut a: Vec<Real> = (0..layers)
@@ -437,6 +438,7 @@ pub fn box_wall<const D: usize>(
         .collect();
     let mut pts = Vec::new();
     let mut normals = Vec::new();
+    let mut depths = Vec::new();
     let mut visit = |p: Vector<D>| {
         let mut outside_any = false;
         for k in 0..D {
@@ -458,6 +460,7 @@ pub fn box_wall<const D: usize>(
         let q = p.max(min).min(max);
         pts.push(p);
         normals.push((q - p).normalized());
+        depths.push((q - p).norm());
     };
     // the points in the order of `tensor` (first axis fastest), skipping the interior of
     // rows that are inside the box on every other axis: the work is that of the shell
@@ -484,7 +487,7 @@ pub fn box_wall<const D: usize>(
             visit(p);
         }
     }
-    (pts, normals)
+    (pts, normals, depths)
 }
 
 fn sub(a: [Real; 2], b: [Real; 2]) -> [Real; 2] {
@@ -511,7 +514,7 @@ pub fn polyline_wall(
     left: bool,
     layers: usize,
     dx: Real,
-) -> (Vec<[Real; 2]>, Vec<[Real; 2]>) {
+) -> (Vec<[Real; 2]>, Vec<[Real; 2]>, Vec<Real>) {
     let mut cand: Vec<([Real; 2], Real)> = Vec::new(); // point, intended depth
     let nseg = v.len() - 1;
     let dir = |s: usize| {
@@ -572,6 +575,7 @@ pub fn polyline_wall(
     }
     let mut pts = Vec::new();
     let mut normals = Vec::new();
+    let mut depths = Vec::new();
     // accepted points by cell of size dx, so that the twin test looks at neighbours only
     let cell_of = |p: [Real; 2]| ((p[0] / dx).floor() as i64, (p[1] / dx).floor() as i64);
     let mut cells: std::collections::HashMap<(i64, i64), Vec<usize>> =
@@ -616,8 +620,9 @@ pub fn polyline_wall(
         cells.entry((cx, cy)).or_default().push(pts.len());
         pts.push(p);
         normals.push([n[0] / l, n[1] / l]);
+        depths.push(best.0);
     }
-    (pts, normals)
+    (pts, normals, depths)
 }
 
 #[cfg(test)]
@@ -627,15 +632,23 @@ mod tests {
     #[test]
     fn tank_has_layers_and_inward_normals() {
         let faces = [[true, true], [true, false], [false, false]];
-        let (p, n) = box_wall::<2>(&Vector([0.0, 0.0]), &Vector([1.0, 0.5]), faces, 3, 0.1);
+        let (p, n, d) = box_wall::<2>(&Vector([0.0, 0.0]), &Vector([1.0, 0.5]), faces, 3, 0.1);
         // bottom: 10 + 2*3 corner columns, 3 rows; sides: 5 rows each, 3 columns
         assert_eq!(p.len(), 16 * 3 + 2 * 5 * 3);
-        for (x, nrm) in p.iter().zip(&n) {
+        for ((x, nrm), depth) in p.iter().zip(&n).zip(&d) {
             assert!((nrm.norm() - 1.0).abs() < 1e-12);
             assert!(x[1] <= 0.5, "no wall above the top of the box");
             if x[0] > 0.0 && x[0] < 1.0 {
                 assert_eq!(*nrm, Vector([0.0, 1.0]));
+                // the bed's layers at (k + 1/2) dx below the surface y = 0
+                assert!((depth + x[1]).abs() < 1e-12, "{x:?} depth {depth}");
             }
+            // the surface point x + depth n is on the box
+            let s = *x + *nrm * *depth;
+            assert!(
+                s[0] > -1e-12 && s[0] < 1.0 + 1e-12 && s[1] > -1e-12,
+                "{s:?}"
+            );
         }
         // the corner particle nearest the corner has the bisector as normal
         let k = p
@@ -650,7 +663,7 @@ mod tests {
     fn polyline_corner_has_no_gap_and_no_double() {
         // an L-shaped floor and wall, fluid above/right of it: convex solid corner at (0,0)
         let v = [[0.0, 1.0], [0.0, 0.0], [1.0, 0.0]];
-        let (p, n) = polyline_wall(&v, true, 2, 0.1);
+        let (p, n, d) = polyline_wall(&v, true, 2, 0.1);
         for (a, pa) in p.iter().enumerate() {
             for pb in &p[a + 1..] {
                 let d = ((pa[0] - pb[0]).powi(2) + (pa[1] - pb[1]).powi(2)).sqrt();
@@ -658,9 +671,15 @@ mod tests {
             }
         }
         // fluid is on the left walking down then right: that is x>0, y>0; solid x<0 or y<0
-        for (x, nrm) in p.iter().zip(&n) {
+        for ((x, nrm), depth) in p.iter().zip(&n).zip(&d) {
             assert!(x[0] < 0.0 || x[1] < 0.0);
             assert!((nrm[0] * nrm[0] + nrm[1] * nrm[1] - 1.0).abs() < 1e-12);
+            // x + depth n lies on the polyline (x = 0 with y >= 0, or y = 0 with x >= 0)
+            let s = [x[0] + nrm[0] * depth, x[1] + nrm[1] * depth];
+            assert!(
+                (s[0].abs() < 1e-9 && s[1] > -1e-9) || (s[1].abs() < 1e-9 && s[0] > -1e-9),
+                "{x:?}: surface point {s:?}"
+            );
         }
         // the arc at the corner is filled: a particle in the quadrant x<0, y<0
         assert!(p.iter().any(|x| x[0] < 0.0 && x[1] < 0.0));
@@ -722,7 +741,7 @@ mod tests {
         )
         .unwrap();
         let dx = 0.01;
-        let (pts, normals) = body_particles::<2>(&b, 3, dx);
+        let (pts, normals, _) = body_particles::<2>(&b, 3, dx);
         assert!(pts.len() > 300);
         for (k, (p, n)) in pts.iter().zip(&normals).enumerate() {
             assert!((n.norm() - 1.0).abs() < 1e-12);

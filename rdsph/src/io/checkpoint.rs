@@ -40,6 +40,9 @@ pub struct Meta {
     pub steps: u64,
     /// Fluid particles removed for leaving the domain.
     pub lost: u64,
+    /// Fluid particles put back on a wall surface they had crossed (0 in older files).
+    #[serde(default)]
+    pub wall_returns: u64,
     /// Snapshots written.
     pub n_out: u64,
     /// File names of the snapshots listed in `particles.pvd`.
@@ -295,6 +298,7 @@ mod tests {
             file: "x.toml".into(),
             steps: 42,
             lost: 1,
+            wall_returns: 7,
             n_out: 3,
             pvd: vec!["particles_000000.vtu".into()],
             csv: vec![("probes.csv".into(), 123)],

@@ -344,6 +344,7 @@ pub(crate) mod lanes_check {
             let mut normal = Vector::zero();
             normal[D - 1] = 1.0;
             boundary.normal.push(normal);
+            boundary.depth.push(0.5 * dx);
             boundary.v.push(Vector::zero());
             boundary.a.push(Vector::zero());
             boundary.volume.push(dx.powi(D as i32));

@@ -200,6 +200,8 @@ struct CavityRun {
     psi_closure: Real,
     /// Largest distance of a fluid particle centre outside the cavity (m), 0 if none.
     escape: Real,
+    /// Times the wall guard put a particle back on a wall surface it had crossed.
+    wall_returns: u64,
     wall_seconds: f64,
     steps: u64,
 }
@@ -358,6 +360,7 @@ fn run(scheme: &str, resolution: u32, end_time: Real) -> CavityRun {
         centre: ((ix as Real + ox) * dy, (iy as Real + oy) * dy),
         psi_closure,
         escape,
+        wall_returns: sim.wall_returns,
         wall_seconds,
         steps: sim.steps,
     };
@@ -403,8 +406,9 @@ fn report(r: &CavityRun, g: &Ghia) {
         r.psi_closure
     );
     println!(
-        "   largest escape outside the cavity {:.3} dx",
-        r.escape / r.dx
+        "   largest escape outside the cavity {:.3} dx; particles put back on a wall {}",
+        r.escape / r.dx,
+        r.wall_returns
     );
 }
 
@@ -465,10 +469,10 @@ fn cavity_re100_matches_ghia_at_l60() {
     let classical = run("classical", 60, 15.0);
     let rdivu = run("rdivu", 60, 15.0);
     check(&classical, 0.04, 0.07, 0.03, 0.5);
-    // a particle in the top-right corner drifts 2.8 dx into the right wall (the mirrored
-    // wall has no restoring force once it is inside; docs/validation.md): bound by the
-    // wall's thickness, 3 layers
-    check(&rdivu, 0.04, 0.07, 0.03, 3.0);
+    // without the wall guard a particle in the top-right corner drifted 2.8-3.2 dx into
+    // the right wall (the mirrored wall has no restoring force once it is inside;
+    // docs/validation.md); the guard puts it back on the surface
+    check(&rdivu, 0.04, 0.07, 0.03, 0.5);
     println!(
         "combined u, v RMS error: classical {:.4}, R-div(u) {:.4}",
         classical.combined_rms(),

@@ -68,4 +68,49 @@ fn still_water_stays_hydrostatic() {
         late < 0.5 * peak,
         "kinetic energy does not decay: {late} vs peak {peak}"
     );
+    // the wall guard never acts on particles that the pair forces keep out
+    assert_eq!(sim.wall_returns, 0, "a particle was put back from a wall");
+}
+
+/// The wall guard (`boundary::keep_out`): a particle put half a spacing behind the bed and
+/// driven into it at 3 m/s is back at the guard's line (a quarter spacing behind the bed's
+/// surface) after one step, no longer moving into it, and counted; every other particle is
+/// left alone.
+#[test]
+fn a_particle_driven_into_the_bed_is_put_back() {
+    let case = common::case("hydrostatic.toml", &[]);
+    let mut sim = Simulation::<2, WendlandC2<2>>::new(&case, "hydrostatic.toml").unwrap();
+    let dx = case.dx();
+    // the particle of the lowest row nearest the middle of the tank
+    let i = (0..sim.fluid.len())
+        .min_by(|&a, &b| {
+            let key = |k: usize| (sim.fluid.x[k][1], (sim.fluid.x[k][0] - 0.5).abs());
+            key(a).partial_cmp(&key(b)).unwrap()
+        })
+        .unwrap();
+    let x0 = sim.fluid.x[i][0];
+    sim.fluid.x[i].0 = [x0, -0.5 * dx];
+    sim.fluid.v[i].0 = [0.2, -3.0];
+    let id = sim.fluid.id[i];
+    let before = sim.fluid.x.clone();
+    sim.step();
+    // the step may reorder the particles (memory order): find it by its id
+    let i = sim.fluid.id.iter().position(|&k| k == id).unwrap();
+    let (x, v) = (sim.fluid.x[i], sim.fluid.v[i]);
+    assert_eq!(sim.wall_returns, 1);
+    let line = -rdsph::boundary::KEEP_OUT_MARGIN * dx;
+    assert!(
+        (x[1] - line).abs() < 1e-12,
+        "not at the guard's line: {:?}",
+        x.0
+    );
+    assert!(v[1] > -0.1, "still moving into the bed at {:?}", v.0);
+    // the others moved by the drift alone (a fraction of a spacing in one step)
+    let far = sim
+        .fluid
+        .x
+        .iter()
+        .filter(|p| (p[1] > 0.25 * dx) && before.iter().all(|q| (**p - *q).norm() > 0.1 * dx))
+        .count();
+    assert_eq!(far, 0, "other particles jumped");
 }
