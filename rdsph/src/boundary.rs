@@ -163,7 +163,7 @@ pub const KEEP_OUT_MARGIN: Real = 0.25;
 /// pressure push is the same whether the particle is in front of it or behind it; once a
 /// particle is behind the first layer the pushes from the layers around it cancel, and
 /// the flow can carry it through the wall (docs/validation.md, the L/dx = 60 cavity).
-/// [`crate::Simulation`] puts such a particle back on the surface ([`keep_out`]).
+/// [`crate::Simulation`] puts such a particle back on the line ([`keep_out`]).
 pub fn penetration<const D: usize>(
     x: &Vector<D>,
     walls: impl IntoIterator<Item = usize>,

@@ -246,7 +246,9 @@ pub fn body_particles<const D: usize>(
                 .fold(Vector::zero(), |s, d| s + d.1);
             pts.push(p);
             normals.push(n.normalized());
-            depths.push(near);
+            // along the bisector of k equally near faces the surface (their edge or
+            // corner) is sqrt(k) times farther than each face
+            depths.push(near * n.norm());
         }
     });
     (pts, normals, depths)
@@ -735,18 +737,46 @@ mod tests {
     }
 
     #[test]
+    fn box_body_depths_lead_along_the_normal_to_the_surface() {
+        let b: BodyConfig = toml::from_str(
+            "name = 'b'\nmass = 1.0\nbox = { min = [0.0, 0.0, 0.0], max = [0.3, 0.2, 0.1] }",
+        )
+        .unwrap();
+        let (pts, normals, depths) = body_particles::<3>(&b, 2, 0.02);
+        assert!(!pts.is_empty());
+        let on_surface = |q: &Vector<3>| {
+            let (lo, hi) = ([0.0, 0.0, 0.0], [0.3, 0.2, 0.1]);
+            let inside = (0..3).all(|k| q[k] > lo[k] - 1e-12 && q[k] < hi[k] + 1e-12);
+            let on_face =
+                (0..3).any(|k| (q[k] - lo[k]).abs() < 1e-12 || (q[k] - hi[k]).abs() < 1e-12);
+            inside && on_face
+        };
+        let mut edges = 0;
+        for ((p, n), d) in pts.iter().zip(&normals).zip(&depths) {
+            // on a face, at an edge (bisector of two faces) and at a corner (of three)
+            assert!(
+                on_surface(&(*p + *n * *d)),
+                "{p:?}: normal {n:?}, depth {d}"
+            );
+            edges += usize::from(n.0.iter().filter(|c| c.abs() > 1e-12).count() > 1);
+        }
+        assert!(edges > 0, "no edge particle tested");
+    }
+
+    #[test]
     fn wedge_body_particles_have_outward_normals_and_no_twins() {
         let b: BodyConfig = toml::from_str(
             "name = 'w'\nmass = 1.0\nwedge = { breadth = 0.5, deadrise = 30.0, keel = [0.0, 1.0], height = 0.1 }",
         )
         .unwrap();
         let dx = 0.01;
-        let (pts, normals, _) = body_particles::<2>(&b, 3, dx);
+        let (pts, normals, depths) = body_particles::<2>(&b, 3, dx);
         assert!(pts.len() > 300);
         for (k, (p, n)) in pts.iter().zip(&normals).enumerate() {
             assert!((n.norm() - 1.0).abs() < 1e-12);
-            // inside the solid, at most 3 dx deep
+            // inside the solid, at most 3 dx deep, and the depth is that distance
             let d = b.surface_distance(&p.0);
+            assert!((depths[k] - d).abs() < 1e-12, "{p:?}: depth {}", depths[k]);
             let v = b.outline().unwrap();
             assert!(point_in_polygon([p[0], p[1]], &v), "{p:?} outside");
             assert!(d < 3.0 * dx, "{p:?} {d} deep");

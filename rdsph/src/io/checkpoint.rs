@@ -40,7 +40,7 @@ pub struct Meta {
     pub steps: u64,
     /// Fluid particles removed for leaving the domain.
     pub lost: u64,
-    /// Fluid particles put back on a wall surface they had crossed (0 in older files).
+    /// Times a fluid particle was put back from behind a wall surface (0 in older files).
     #[serde(default)]
     pub wall_returns: u64,
     /// Snapshots written.

@@ -123,8 +123,9 @@ pub struct Summary {
     pub final_particles: usize,
     /// Fluid particles removed because they left the domain.
     pub lost_particles: u64,
-    /// Times a fluid particle was put back on a wall surface it had crossed (the
-    /// safety net of `boundary::keep_out`; 0 when the pair forces kept every particle out).
+    /// Times a fluid particle more than a quarter spacing behind a wall surface was put
+    /// back to that line (the safety net of `boundary::keep_out`; 0 when the pair forces
+    /// kept every particle out).
     #[serde(default)]
     pub wall_returns: u64,
     /// Time steps taken.
