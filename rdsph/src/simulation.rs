@@ -228,7 +228,7 @@ pub struct Simulation<const D: usize, K: Kernel<D>> {
     dt_first: Real,
     /// Fluid particles removed for leaving the domain.
     pub lost: u64,
-    /// Times a fluid particle was put back on a wall surface it had crossed
+    /// Times a fluid particle was put back from behind a wall surface
     /// ([`Simulation::keep_out_of_walls`]).
     pub wall_returns: u64,
     limits: StepLimits,
@@ -587,32 +587,24 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
     /// The walls looked at are each particle's listed wall neighbours (those of the last
     /// list build, within the support plus the skin then; the nearest wall particle of a
     /// particle that crossed a surface since is among them unless it moved a skin since).
-    /// Each particle changes only itself, so this too is the same for any thread count.
+    /// Serial, in index order: the same for any thread count.
     fn keep_out_of_walls(&mut self) {
         if self.boundary.is_empty() || self.list.built_at().len() != self.fluid.len() {
             return;
         }
-        let (list, b) = (&self.list, &self.boundary);
+        let b = &self.boundary;
         let margin = crate::boundary::KEEP_OUT_MARGIN * self.phys.dx;
-        let returned: u64 = (
-            &mut self.fluid.x[..],
-            &mut self.fluid.v[..],
-            &mut self.half.v[..],
-        )
-            .into_par_iter()
-            .enumerate()
-            .with_min_len(4096)
-            .map(|(i, (x, v, hv))| {
-                let walls = list.walls(i).iter().map(|&w| w as usize);
-                match crate::boundary::penetration(x, walls, b, margin) {
-                    Some((behind, w)) => {
-                        crate::boundary::keep_out(x, &mut [v, hv], behind, w, b);
-                        1
-                    }
-                    None => 0,
-                }
-            })
-            .sum();
+        // only the particles with wall neighbours (a few per cent of them), one by one
+        let mut returned = 0;
+        for (i, walls) in self.list.with_walls() {
+            let walls = walls.iter().map(|&w| w as usize);
+            let x = &mut self.fluid.x[i];
+            if let Some((behind, w)) = crate::boundary::penetration(x, walls, b, margin) {
+                let vs = &mut [&mut self.fluid.v[i], &mut self.half.v[i]];
+                crate::boundary::keep_out(x, vs, behind, w, b);
+                returned += 1;
+            }
+        }
         self.wall_returns += returned;
     }
 
