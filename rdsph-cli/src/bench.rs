@@ -151,25 +151,37 @@ fn dambreak_workloads(quick: bool) -> Vec<Workload> {
         (DAMBREAK_END, None)
     };
     let file = "cases/bench_dambreak.toml";
-    ["classical", "rdivu"]
-        .iter()
-        .map(|scheme| {
-            let what = format!("cases/bench_dambreak.toml with {scheme}, to t = {end} s");
-            let mut w = Workload::new(
-                &format!("dambreak_{scheme}"),
-                what,
-                BENCH_DAMBREAK_CASE,
-                file,
-            )
+    // (name, scheme, what else is set): the classical scheme also in mixed precision
+    [
+        ("classical", "classical", None),
+        (
+            "classical_mixed",
+            "classical",
+            Some("scheme.classical.precision=mixed"),
+        ),
+        ("rdivu", "rdivu", None),
+    ]
+    .iter()
+    .map(|&(name, scheme, extra)| {
+        let mixed = if extra.is_some() {
+            ", mixed precision"
+        } else {
+            ""
+        };
+        let what = format!("cases/bench_dambreak.toml with {scheme}{mixed}, to t = {end} s");
+        let mut w = Workload::new(&format!("dambreak_{name}"), what, BENCH_DAMBREAK_CASE, file)
             .set(format!("scheme.kind={scheme}"))
             .length(Length::EndTime(end));
-            if let Some(dx) = dx {
-                w = w.set(dx);
-                w.description += " (quick: dx = 0.02 m)";
-            }
-            w
-        })
-        .collect()
+        if let Some(extra) = extra {
+            w = w.set(extra);
+        }
+        if let Some(dx) = dx {
+            w = w.set(dx);
+            w.description += " (quick: dx = 0.02 m)";
+        }
+        w
+    })
+    .collect()
 }
 
 fn patch_workload(quick: bool) -> Workload {
@@ -757,7 +769,7 @@ mod tests {
 
     #[test]
     fn sweep_spacing_gives_the_nominal_size() {
-        let w = &workloads(false)[3];
+        let w = &workloads(false)[4];
         assert_eq!(w.name, "sweep_1e4");
         let dx = w.case().unwrap().dx();
         let n = 2.0 / (dx * dx);
@@ -775,6 +787,8 @@ mod tests {
     fn sweeps_follow_the_scheme() {
         let w = &workloads(true);
         assert_eq!(sweeps_per_step(&w[0].case().unwrap()), 1);
-        assert_eq!(sweeps_per_step(&w[1].case().unwrap()), 2);
+        assert_eq!(w[1].name, "dambreak_classical_mixed");
+        assert_eq!(sweeps_per_step(&w[1].case().unwrap()), 1);
+        assert_eq!(sweeps_per_step(&w[2].case().unwrap()), 2);
     }
 }

@@ -23,7 +23,7 @@
 //! Both are exact where the hydrostatic wall pressure is positive below the particle.
 //! Every scheme (classical, Riemann) and moving bodies share this one function.
 
-use crate::math::{Lanes, Real, Scalar, Vector, LANES};
+use crate::math::{Lane, Real, Vector};
 use crate::particles::{Boundary, Fluid, Slip};
 use crate::scheme::Physics;
 use serde::{Deserialize, Serialize};
@@ -87,20 +87,29 @@ impl<const D: usize> PairState<D> {
     }
 }
 
-impl<const D: usize> PairState<D, Lanes> {
-    /// States of the fluid particles `js`, one per lane. `psi` is read only when `with_psi`
-    /// (it is left zero otherwise, for sweeps that do not use it).
+impl<const D: usize, T: Lane> PairState<D, T> {
+    /// States of the fluid particles `js` (`W` the lane width), one per lane. `psi` is read
+    /// only when `with_psi` (it is left zero otherwise, for sweeps that do not use it).
     #[inline(always)]
-    pub fn of_fluids(f: &Fluid<D>, js: &[usize; LANES], with_psi: bool) -> Self {
+    pub fn of_fluids<const W: usize>(f: &Fluid<D>, js: &[usize; W], with_psi: bool) -> Self {
+        debug_assert_eq!(W, T::WIDTH);
+        // every array cut to one length and each index checked once against it, so that
+        // the compiler drops the per-array bounds checks (five per neighbour otherwise)
+        let n = f.rho.len();
+        let (v, rho, p, m, psi) = (&f.v[..n], &f.rho[..n], &f.p[..n], &f.mass[..n], &f.psi[..n]);
+        let js = js.map(|j| {
+            assert!(j < n, "neighbour index out of range");
+            j
+        });
         Self {
-            v: Vector(std::array::from_fn(|c| Lanes::from_fn(|k| f.v[js[k]][c]))),
-            rho: Lanes::from_fn(|k| f.rho[js[k]]),
-            p: Lanes::from_fn(|k| f.p[js[k]]),
-            m: Lanes::from_fn(|k| f.mass[js[k]]),
+            v: Vector(std::array::from_fn(|c| T::from_fn(|k| v[js[k]][c]))),
+            rho: T::from_fn(|k| rho[js[k]]),
+            p: T::from_fn(|k| p[js[k]]),
+            m: T::from_fn(|k| m[js[k]]),
             psi: if with_psi {
-                Lanes::from_fn(|k| f.psi[js[k]])
+                T::from_fn(|k| psi[js[k]])
             } else {
-                Lanes::ZERO
+                T::ZERO
             },
         }
     }
@@ -109,10 +118,10 @@ impl<const D: usize> PairState<D, Lanes> {
     pub fn splat(s: &PairState<D>) -> Self {
         Self {
             v: Vector::lift(&s.v),
-            rho: Lanes::splat(s.rho),
-            p: Lanes::splat(s.p),
-            m: Lanes::splat(s.m),
-            psi: Lanes::splat(s.psi),
+            rho: T::splat(s.rho),
+            p: T::splat(s.p),
+            m: T::splat(s.m),
+            psi: T::splat(s.psi),
         }
     }
 }

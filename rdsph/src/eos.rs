@@ -99,7 +99,7 @@ impl Tait {
     pub fn density_excess<T: Scalar>(&self, dp: T) -> T {
         let x = dp * T::splat(self.inv_b);
         let e = T::splat(self.rho0) * x * seventh_root_series(x);
-        self.series_or(x, e, |k| self.density(dp.lanes()[k]) - self.rho0)
+        self.series_or(x, e, |k| self.density(dp.get(k)) - self.rho0)
     }
 
     /// `series` in the lanes where the third-order series in `y` holds (`gamma = 7`,
@@ -109,9 +109,9 @@ impl Tait {
     fn series_or<T: Scalar>(&self, y: T, mut series: T, exact: impl Fn(usize) -> Real) -> T {
         let holds = |y: Real| self.gamma == 7.0 && y.abs() < 1e-3;
         if y.any(|y| !holds(y)) {
-            for (k, (s, &y)) in series.lanes_mut().iter_mut().zip(y.lanes()).enumerate() {
-                if !holds(y) {
-                    *s = exact(k);
+            for k in 0..T::WIDTH {
+                if !holds(y.get(k)) {
+                    series.set(k, exact(k));
                 }
             }
         }
@@ -136,7 +136,7 @@ impl Tait {
     pub fn density_from_inv<T: Scalar>(&self, rho_i: T, p_i: T, p: T, inv_pb: T) -> T {
         let y = (p - p_i) * inv_pb;
         let rho = rho_i * (T::splat(1.0) + y * seventh_root_series(y));
-        self.series_or(y, rho, |k| self.density(p.lanes()[k]))
+        self.series_or(y, rho, |k| self.density(p.get(k)))
     }
 
     /// Local speed of sound `sqrt(dp/drho)` (m/s).

@@ -30,8 +30,9 @@ pub trait Kernel<const D: usize>: Copy + Send + Sync + 'static {
     #[inline(always)]
     fn w_and_dw_over_r<T: Scalar>(&self, r: T) -> (T, T) {
         let (mut w, mut dw) = (r, r);
-        for ((w, dw), &r) in w.lanes_mut().iter_mut().zip(dw.lanes_mut()).zip(r.lanes()) {
-            (*w, *dw) = (self.w(r), self.dw_over_r(r));
+        for k in 0..T::WIDTH {
+            w.set(k, self.w(r.get(k)));
+            dw.set(k, self.dw_over_r(r.get(k)));
         }
         (w, dw)
     }

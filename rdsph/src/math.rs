@@ -5,6 +5,9 @@
 
 use std::ops::{Add, AddAssign, Div, Index, IndexMut, Mul, Neg, Sub, SubAssign};
 
+mod mixed;
+pub use mixed::{Lane, Lanes32, LANES32};
+
 /// Floating-point type of the solver state.
 pub type Real = f64;
 
@@ -57,11 +60,11 @@ impl<const D: usize, T: Scalar> Vector<D, T> {
     }
 }
 
-impl<const D: usize> Vector<D, Lanes> {
-    /// Lane `k` as a `Real` vector.
+impl<const D: usize, T: Scalar> Vector<D, T> {
+    /// The `Real` vector of lane `k`.
     #[inline(always)]
     pub fn lane(&self, k: usize) -> Vector<D> {
-        Vector(self.0.map(|c| c.0[k]))
+        Vector(self.0.map(|x| x.get(k)))
     }
 }
 
@@ -214,6 +217,8 @@ pub trait Scalar:
 {
     /// Zero in every lane.
     const ZERO: Self;
+    /// Number of lanes.
+    const WIDTH: usize;
     /// `v` in every lane.
     fn splat(v: Real) -> Self;
     /// Square root.
@@ -230,14 +235,16 @@ pub trait Scalar:
     /// Whether `f` holds in any lane (without a branch per lane: the common "no lane
     /// needs the rare path" test of the pair functions).
     fn any(self, f: impl Fn(Real) -> bool) -> bool;
-    /// The lanes, in order.
-    fn lanes(&self) -> &[Real];
-    /// The lanes, in order, to fix some up one by one (a rare branch of a pair function).
-    fn lanes_mut(&mut self) -> &mut [Real];
+    /// Lane `k` (`k < WIDTH`), as a `Real`.
+    fn get(&self, k: usize) -> Real;
+    /// Sets lane `k` to `v` (rounded to the lane type), to fix up some lanes one by one (a
+    /// rare branch of a pair function).
+    fn set(&mut self, k: usize, v: Real);
 }
 
 impl Scalar for Real {
     const ZERO: Self = 0.0;
+    const WIDTH: usize = 1;
     #[inline(always)]
     fn splat(v: Real) -> Self {
         v
@@ -279,12 +286,12 @@ impl Scalar for Real {
         f(self)
     }
     #[inline(always)]
-    fn lanes(&self) -> &[Real] {
-        std::slice::from_ref(self)
+    fn get(&self, _k: usize) -> Real {
+        *self
     }
     #[inline(always)]
-    fn lanes_mut(&mut self) -> &mut [Real] {
-        std::slice::from_mut(self)
+    fn set(&mut self, _k: usize, v: Real) {
+        *self = v;
     }
 }
 
@@ -450,6 +457,7 @@ impl Neg for Lanes {
 
 impl Scalar for Lanes {
     const ZERO: Self = Lanes([0.0; LANES]);
+    const WIDTH: usize = LANES;
     #[inline(always)]
     fn splat(v: Real) -> Self {
         lane_ops::splat(v)
@@ -479,12 +487,12 @@ impl Scalar for Lanes {
         self.0.iter().fold(false, |a, &x| a | f(x))
     }
     #[inline(always)]
-    fn lanes(&self) -> &[Real] {
-        &self.0
+    fn get(&self, k: usize) -> Real {
+        self.0[k]
     }
     #[inline(always)]
-    fn lanes_mut(&mut self) -> &mut [Real] {
-        &mut self.0
+    fn set(&mut self, k: usize, v: Real) {
+        self.0[k] = v;
     }
 }
 

@@ -15,11 +15,31 @@
 //! ([`crate::math::Partials`]; the lane form a whole group with one vector addition), so
 //! the sums are bitwise those of the one-pair path (tested for every sweep), only several
 //! times faster.
+//!
+//! Mixed precision: an interaction whose [`Interaction::mixed`] is true gets its fluid
+//! neighbours [`LANES32`] at a time as `f32` lanes ([`Interaction::fluid_lanes32`],
+//! [`crate::math::Lanes32`]): separations formed in `f64`, pair terms in `f32`, sums in
+//! `f64`. This is the lists' path (every rate evaluation of a run); the grid path, for
+//! sweeps without lists, evaluates the fluid pairs one by one in `f64`, the reference the
+//! mixed sweep is tested against.
 
 use crate::kernel::Kernel;
-use crate::math::{Lanes, Real, Scalar, Vector, LANES};
+use crate::math::{Lane, Lanes, Lanes32, Real, Scalar, Vector, LANES, LANES32};
 use crate::neighbours::{CellGrid, NeighbourList};
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// Arithmetic of a sweep's fluid-fluid pair terms.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Precision {
+    /// `f64` throughout (the default).
+    #[default]
+    Double,
+    /// Pair terms in `f32` from `f64` separations, summed in `f64` (as DualSPHysics):
+    /// eight pairs per AVX instruction instead of four.
+    Mixed,
+}
 
 /// Pair geometry, computed once per pair by the driver: of one pair (`T = Real`) or of
 /// [`LANES`] pairs at once (`T = Lanes`).
@@ -53,15 +73,15 @@ impl<const D: usize, T: Scalar> Pair<D, T> {
     }
 }
 
-impl<const D: usize> Pair<D, Lanes> {
-    /// The geometry of lane `k`.
+impl<const D: usize, T: Scalar> Pair<D, T> {
+    /// The geometry of lane `k`, as `Real`.
     #[inline(always)]
     pub fn lane(&self, k: usize) -> Pair<D> {
         Pair {
             xij: self.xij.lane(k),
-            r: self.r.0[k],
-            w: self.w.0[k],
-            dw: self.dw.0[k],
+            r: self.r.get(k),
+            w: self.w.get(k),
+            dw: self.dw.get(k),
             grad: self.grad.lane(k),
         }
     }
@@ -101,6 +121,28 @@ pub trait Interaction<const D: usize>: Sync {
             self.fluid(i, j, &pair.lane(k), acc);
         }
     }
+    /// Whether the driver should run the lane form in mixed precision, through
+    /// [`Interaction::fluid_lanes32`] (only read when [`Interaction::LANES`] is set).
+    fn mixed(&self) -> bool {
+        false
+    }
+    /// [`Interaction::fluid_lanes`] for [`LANES32`] neighbours in `f32` lanes (mixed
+    /// precision), the same contract but for the bits: the terms are the `f32` evaluation
+    /// of the pair function. The default hands each lane's geometry, widened to `f64`, to
+    /// [`Interaction::fluid`].
+    #[inline(always)]
+    fn fluid_lanes32(
+        &self,
+        i: usize,
+        js: &[usize; LANES32],
+        n: usize,
+        pair: &Pair<D, Lanes32>,
+        acc: &mut Self::Acc,
+    ) {
+        for (k, &j) in js.iter().enumerate().take(n) {
+            self.fluid(i, j, &pair.lane(k), acc);
+        }
+    }
     /// Contribution of boundary particle `w`.
     fn wall(&self, _i: usize, _w: usize, _pair: &Pair<D>, _acc: &mut Self::Acc) {}
     /// Turns the accumulator into the output of particle `i`.
@@ -110,6 +152,62 @@ pub trait Interaction<const D: usize>: Sync {
     /// to measure what one boundary particle does to one fluid particle.
     fn acceleration(&self, _acc: &Self::Acc) -> Option<Vector<D>> {
         None
+    }
+}
+
+/// A lane type the driver hands groups of neighbours in: it picks the [`Interaction`]
+/// method of its width (a trait, not a closure, so that the pair function is inlined into
+/// the loop: a closure holding it was left as a call per group, 14 % slower).
+pub trait GroupLane<const D: usize>: Lane {
+    /// Whether the driver drops the listed pairs outside the support before forming the
+    /// groups (the `f64` lanes, which must match the one-pair path bit for bit), or hands
+    /// them over too (the `f32` lanes): the kernel is zero there, so their terms are
+    /// exactly zero, and a lane costs less than the scalar distance test and its branch.
+    const FILTERED: bool;
+    /// Calls the lane form of `inter` for the group `js[..n]` (`W` the width of `Self`).
+    fn hand<I: Interaction<D>, const W: usize>(
+        inter: &I,
+        i: usize,
+        js: &[usize; W],
+        n: usize,
+        pair: &Pair<D, Self>,
+        acc: &mut I::Acc,
+    );
+}
+
+/// `js` as an array of width `B` (`A == B`, known at compile time).
+#[inline(always)]
+fn width<const A: usize, const B: usize>(js: &[usize; A]) -> &[usize; B] {
+    js.as_slice().try_into().expect("group of the lane width")
+}
+
+impl<const D: usize> GroupLane<D> for Lanes {
+    const FILTERED: bool = true;
+    #[inline(always)]
+    fn hand<I: Interaction<D>, const W: usize>(
+        inter: &I,
+        i: usize,
+        js: &[usize; W],
+        n: usize,
+        pair: &Pair<D, Self>,
+        acc: &mut I::Acc,
+    ) {
+        inter.fluid_lanes(i, width(js), n, pair, acc);
+    }
+}
+
+impl<const D: usize> GroupLane<D> for Lanes32 {
+    const FILTERED: bool = false;
+    #[inline(always)]
+    fn hand<I: Interaction<D>, const W: usize>(
+        inter: &I,
+        i: usize,
+        js: &[usize; W],
+        n: usize,
+        pair: &Pair<D, Self>,
+        acc: &mut I::Acc,
+    ) {
+        inter.fluid_lanes32(i, width(js), n, pair, acc);
     }
 }
 
@@ -158,10 +256,38 @@ impl<const D: usize, K: Kernel<D>> Neighbourhood<'_, D, K> {
         Pair::from_separation(&self.kernel, *xi - *xj)
     }
 
-    /// Calls `f(j, pair)` for every point `j` of `points` (gridded by `grid`) with
+    /// Calls `f(j)` for every point `j` of `points` (gridded by `grid`) with
     /// `0 < |x - x_j| < support`, in the grid's order. Where the points are stored in cell
     /// order (the fluid, after [`crate::Simulation::evaluate`] sorted it) each row of cells
     /// is read straight from the arrays, without the indirection through the grid's order.
+    #[inline(always)]
+    fn each_inside(
+        &self,
+        x: &Vector<D>,
+        grid: &CellGrid<D>,
+        points: &[Vector<D>],
+        mut f: impl FnMut(usize),
+    ) {
+        let s2 = self.kernel.support() * self.kernel.support();
+        let order = grid.order();
+        grid.for_each_range(x, |first, last| {
+            if grid.is_sorted() {
+                for j in first..last {
+                    if inside(x, &points[j], s2) {
+                        f(j);
+                    }
+                }
+            } else {
+                for &j in &order[first..last] {
+                    if inside(x, &points[j as usize], s2) {
+                        f(j as usize);
+                    }
+                }
+            }
+        });
+    }
+
+    /// [`Neighbourhood::each_inside`] with the pair geometry: `f(j, pair)`.
     #[inline(always)]
     fn visit(
         &self,
@@ -170,41 +296,47 @@ impl<const D: usize, K: Kernel<D>> Neighbourhood<'_, D, K> {
         points: &[Vector<D>],
         mut f: impl FnMut(usize, &Pair<D>),
     ) {
-        let s2 = self.kernel.support() * self.kernel.support();
-        let order = grid.order();
-        grid.for_each_range(x, |first, last| {
-            if grid.is_sorted() {
-                for j in first..last {
-                    if let Some(p) = self.pair(x, &points[j], s2) {
-                        f(j, &p);
-                    }
-                }
-            } else {
-                for &j in &order[first..last] {
-                    if let Some(p) = self.pair(x, &points[j as usize], s2) {
-                        f(j as usize, &p);
-                    }
-                }
-            }
-        });
+        self.each_inside(x, grid, points, |j| f(j, &self.geometry(x, &points[j])));
     }
 
-    /// Hands the fluid neighbours `js` of `i` (the first `n` of them real) to `inter` in
-    /// lanes, with their geometry.
+    /// Hands the listed fluid neighbours of `i` inside the support to `f` in groups of
+    /// `W` (the width of the lane type `T`), with their geometry in lanes:
+    /// `f(js, n, pair)`, the first `n` of `js` real, the others repeating the last real
+    /// one. The groups come in the neighbours' order, and only the last may be partial.
     #[inline(always)]
-    fn lanes<I: Interaction<D>>(
+    fn fluid_groups<T: GroupLane<D>, const W: usize, I: Interaction<D>>(
         &self,
         i: usize,
-        xi: &Vector<D>,
-        js: &[usize; LANES],
-        n: usize,
+        list: &NeighbourList<D>,
         inter: &I,
         acc: &mut I::Acc,
     ) {
-        let xij = Vector(std::array::from_fn(|c| {
-            Lanes::from_fn(|k| xi[c] - self.fluid_x[js[k]][c])
-        }));
-        inter.fluid_lanes(i, js, n, &Pair::from_separation(&self.kernel, xij), acc);
+        debug_assert_eq!(W, T::WIDTH);
+        let xi = &self.fluid_x[i];
+        let s2 = self.kernel.support() * self.kernel.support();
+        let geometry = |js: &[usize; W]| {
+            let xij = Vector(std::array::from_fn(|c| {
+                T::from_fn(|k| xi[c] - self.fluid_x[js[k]][c])
+            }));
+            Pair::from_separation(&self.kernel, xij)
+        };
+        let mut js = [0; W];
+        let mut n = 0;
+        list.for_each_fluid(i, self.fluid_grid, |j| {
+            if !T::FILTERED || inside(xi, &self.fluid_x[j], s2) {
+                js[n] = j;
+                n += 1;
+                if n == W {
+                    T::hand(inter, i, &js, W, &geometry(&js), acc);
+                    n = 0;
+                }
+            }
+        });
+        if n > 0 {
+            let last = js[n - 1];
+            js[n..].fill(last);
+            T::hand(inter, i, &js, n, &geometry(&js), acc);
+        }
     }
 
     /// Runs `inter` for fluid particle `i` over all its neighbours (`j != i`: the pair at
@@ -214,35 +346,32 @@ impl<const D: usize, K: Kernel<D>> Neighbourhood<'_, D, K> {
     /// support now are dropped here.
     #[inline]
     pub fn one<I: Interaction<D>>(&self, i: usize, inter: &I) -> I::Out {
+        if I::LANES && inter.mixed() {
+            self.one_in::<I, true>(i, inter)
+        } else {
+            self.one_in::<I, false>(i, inter)
+        }
+    }
+
+    /// [`Neighbourhood::one`] with the lane width fixed at compile time (`MIXED`: the
+    /// `f32` lanes), so that a sweep's loop holds one lane form only.
+    #[inline(always)]
+    fn one_in<I: Interaction<D>, const MIXED: bool>(&self, i: usize, inter: &I) -> I::Out {
         let xi = &self.fluid_x[i];
         let mut acc = inter.init(i);
         let s2 = self.kernel.support() * self.kernel.support();
         match self.list {
             Some(list) => {
-                if I::LANES {
-                    let mut js = [0; LANES];
-                    let mut n = 0;
-                    list.for_each_fluid(i, self.fluid_grid, |j| {
-                        if inside(xi, &self.fluid_x[j], s2) {
-                            js[n] = j;
-                            n += 1;
-                            if n == LANES {
-                                self.lanes(i, xi, &js, LANES, inter, &mut acc);
-                                n = 0;
-                            }
-                        }
-                    });
-                    if n > 0 {
-                        let last = js[n - 1];
-                        js[n..].fill(last);
-                        self.lanes(i, xi, &js, n, inter, &mut acc);
-                    }
-                } else {
+                if !I::LANES {
                     list.for_each_fluid(i, self.fluid_grid, |j| {
                         if let Some(p) = self.pair(xi, &self.fluid_x[j], s2) {
                             inter.fluid(i, j, &p, &mut acc)
                         }
                     });
+                } else if MIXED {
+                    self.fluid_groups::<Lanes32, LANES32, I>(i, list, inter, &mut acc);
+                } else {
+                    self.fluid_groups::<Lanes, LANES, I>(i, list, inter, &mut acc);
                 }
                 for &w in list.walls(i) {
                     let w = w as usize;
@@ -286,11 +415,24 @@ pub fn gather<const D: usize, K: Kernel<D>, I: Interaction<D>>(
     out: &mut [I::Out],
 ) {
     assert_eq!(out.len(), nb.fluid_x.len());
+    if I::LANES && inter.mixed() {
+        gather_in::<D, K, I, true>(nb, inter, out)
+    } else {
+        gather_in::<D, K, I, false>(nb, inter, out)
+    }
+}
+
+/// [`gather`] with the lane width fixed ([`Neighbourhood::one_in`]).
+fn gather_in<const D: usize, K: Kernel<D>, I: Interaction<D>, const MIXED: bool>(
+    nb: &Neighbourhood<'_, D, K>,
+    inter: &I,
+    out: &mut [I::Out],
+) {
     out.par_chunks_mut(CHUNK)
         .enumerate()
         .for_each(|(c, chunk)| {
             for (k, o) in chunk.iter_mut().enumerate() {
-                *o = nb.one(c * CHUNK + k, inter);
+                *o = nb.one_in::<I, MIXED>(c * CHUNK + k, inter);
             }
         });
 }

@@ -16,8 +16,8 @@
 
 use super::{viscous_acceleration, ForceSums, Physics, Rate};
 use crate::boundary::{mirror, PairState};
-use crate::math::{Lanes, Real, Scalar, Vector, LANES};
-use crate::pairloop::{Interaction, Pair};
+use crate::math::{Lane, Lanes, Lanes32, Real, Scalar, Vector, LANES, LANES32};
+use crate::pairloop::{Interaction, Pair, Precision};
 use crate::particles::{Boundary, Fluid};
 use serde::{Deserialize, Serialize};
 
@@ -44,6 +44,10 @@ pub struct Params {
     pub delta: Real,
     /// Density diffusion variant. Default `"molteni"`.
     pub diffusion: Diffusion,
+    /// Arithmetic of the fluid-fluid pair terms: `"double"` (default) or `"mixed"` (`f32`
+    /// pair terms from `f64` separations, `f64` sums; [`crate::math::Lanes32`]). Wall
+    /// pairs are `f64` in both.
+    pub precision: Precision,
 }
 
 impl Default for Params {
@@ -52,6 +56,7 @@ impl Default for Params {
             alpha: 0.02,
             delta: 0.1,
             diffusion: Diffusion::Molteni,
+            precision: Precision::Double,
         }
     }
 }
@@ -137,11 +142,30 @@ impl<'a, const D: usize> Forces<'a, D> {
     }
 }
 
+impl<const D: usize> Forces<'_, D> {
+    /// The pair terms of a group of `W` neighbours in lanes of `T` (the driver's groups),
+    /// added to the partial sums.
+    #[inline(always)]
+    fn lane_terms<T: Lane, const W: usize>(
+        &self,
+        si: &PairState<D, T>,
+        js: &[usize; W],
+        n: usize,
+        pair: &Pair<D, T>,
+        sums: &mut ForceSums<D>,
+    ) {
+        let sj = PairState::of_fluids(self.fluid, js, false);
+        let (a, d) = pair_terms::<D, T>(si, &sj, pair, &self.params, self.phys);
+        sums.add_fluid_lanes(a, d, n);
+    }
+}
+
 /// Accumulator of the classical sweep: particle `i`'s own state (loaded once, also in
 /// every lane) and its sums of `du/dt` and `drho/dt`.
 pub struct Sums<const D: usize> {
     si: PairState<D>,
     si_lanes: PairState<D, Lanes>,
+    si_lanes32: PairState<D, Lanes32>,
     sums: ForceSums<D>,
 }
 
@@ -154,6 +178,7 @@ impl<const D: usize> Interaction<D> for Forces<'_, D> {
         Sums {
             si,
             si_lanes: PairState::splat(&si),
+            si_lanes32: PairState::splat(&si),
             sums: ForceSums::default(),
         }
     }
@@ -175,9 +200,22 @@ impl<const D: usize> Interaction<D> for Forces<'_, D> {
         pair: &Pair<D, Lanes>,
         acc: &mut Sums<D>,
     ) {
-        let sj = PairState::of_fluids(self.fluid, js, false);
-        let (a, d) = pair_terms(&acc.si_lanes, &sj, pair, &self.params, self.phys);
-        acc.sums.add_fluid_lanes(a, d, n);
+        self.lane_terms(&acc.si_lanes, js, n, pair, &mut acc.sums);
+    }
+    fn mixed(&self) -> bool {
+        self.params.precision == Precision::Mixed
+    }
+    /// The pair terms of `LANES32` neighbours in `f32`.
+    #[inline(always)]
+    fn fluid_lanes32(
+        &self,
+        _i: usize,
+        js: &[usize; LANES32],
+        n: usize,
+        pair: &Pair<D, Lanes32>,
+        acc: &mut Sums<D>,
+    ) {
+        self.lane_terms(&acc.si_lanes32, js, n, pair, &mut acc.sums);
     }
     #[inline(always)]
     fn wall(&self, i: usize, w: usize, pair: &Pair<D>, acc: &mut Sums<D>) {
@@ -226,6 +264,146 @@ mod tests {
             let forces = Forces::new(&fluid, &boundary, params, &phys);
             assert_lanes_match(&setup.neighbourhood(), &forces);
         }
+    }
+
+    /// Largest deviation of the mixed-precision sweep from the double one over the block,
+    /// relative to the largest `|du/dt|` and `|drho/dt|` of the double sweep, with the
+    /// mixed sweep run over lists built with a skin (so that listed pairs outside the
+    /// support are handed to the `f32` lanes too and must add nothing).
+    fn mixed_deviation<const D: usize>(n: usize, diffusion: Diffusion) -> (Real, Real) {
+        use crate::kernel::{Kernel, WendlandC2};
+        use crate::neighbours::{CellGrid, NeighbourList};
+        use crate::pairloop::{gather_vec, Neighbourhood};
+        let (fluid, boundary) = block::<D>(n, 0.01, false);
+        let setup = Setup::new(&fluid, &boundary);
+        let phys = setup.phys(1e-3);
+        let double = Params {
+            diffusion,
+            ..Params::default()
+        };
+        let mixed = Params {
+            precision: Precision::Mixed,
+            ..double
+        };
+        let exact = gather_vec(
+            &setup.neighbourhood(),
+            &Forces::new(&fluid, &boundary, double, &phys),
+        );
+        // lists with a skin of 0.3 h: about a third more listed pairs than inside ones
+        let kernel = WendlandC2::<D>::new(1.3 * 0.01);
+        let radius = kernel.support() + 0.3 * kernel.h();
+        let grids = (
+            CellGrid::build(&fluid.x, radius),
+            CellGrid::build(&boundary.x, radius),
+        );
+        let mut nb = Neighbourhood {
+            kernel,
+            fluid_x: &fluid.x,
+            fluid_grid: &grids.0,
+            wall_x: &boundary.x,
+            wall_grid: &grids.1,
+            list: None,
+        };
+        let mut list = NeighbourList::default();
+        nb.list_into(&mut list);
+        nb.list = Some(&list);
+        let approx = gather_vec(&nb, &Forces::new(&fluid, &boundary, mixed, &phys));
+        let max = |f: &dyn Fn(&Rate<D>, &Rate<D>) -> Real| {
+            exact
+                .iter()
+                .zip(&approx)
+                .map(|(a, b)| f(a, b))
+                .fold(0.0, Real::max)
+        };
+        let g = phys.gravity;
+        let acc_scale = max(&|a, _| (a.acc - g).norm());
+        let drho_scale = max(&|a, _| a.drho.abs());
+        let acc_err = max(&|a, b| (a.acc - b.acc).norm());
+        let drho_err = max(&|a, b| (a.drho - b.drho).abs());
+        assert!(approx
+            .iter()
+            .all(|r| r.acc.is_finite() && r.drho.is_finite()));
+        (acc_err / acc_scale, drho_err / drho_scale)
+    }
+
+    /// Mixed precision changes the rates by `f32` round-off only: each pair term carries
+    /// a relative error of a few `f32` units (6e-8 each), and a particle sums some 20
+    /// (2-D) to 100 (3-D) terms, so the deviation is some 1e-7 to 1e-6 of the largest rate
+    /// (measured: up to 8.5e-7). The bound, 5e-6, is broken by orders of magnitude by a
+    /// wrong or missing term, or by listed pairs outside the support that add anything
+    /// (the mixed sweep runs over lists with a skin).
+    #[test]
+    fn mixed_precision_is_the_double_sweep_to_f32_round_off() {
+        for diffusion in [Diffusion::Fourtakas, Diffusion::Molteni, Diffusion::None] {
+            let (a2, d2) = mixed_deviation::<2>(17, diffusion);
+            let (a3, d3) = mixed_deviation::<3>(7, diffusion);
+            println!(
+                "{diffusion:?}: 2-D acc {a2:.2e} drho {d2:.2e}, 3-D acc {a3:.2e} drho {d3:.2e}"
+            );
+            for e in [a2, d2, a3, d3] {
+                assert!(e < 5e-6, "{diffusion:?}: relative deviation {e:.2e}");
+                assert!(e > 0.0, "mixed precision should not be bitwise double");
+            }
+        }
+    }
+
+    /// The `f32` lanes get the listed pairs outside the support too, and a coincident
+    /// pair if one was listed: their terms must be exactly zero, whatever the states.
+    #[test]
+    fn mixed_lanes_outside_the_support_add_exactly_zero() {
+        use crate::kernel::{Kernel, WendlandC2};
+        let kernel = WendlandC2::<2>::new(0.013);
+        let s = kernel.support();
+        // lane 0 coincident, 1..6 on and beyond the support, 7 inside (the control)
+        let r = [
+            0.0,
+            s,
+            1.0001 * s,
+            1.05 * s,
+            1.1 * s,
+            1.2 * s,
+            1.3 * s,
+            0.5 * s,
+        ];
+        let xij = Vector([
+            <Lanes32 as Lane>::from_fn(|k| 0.6 * r[k]),
+            <Lanes32 as Lane>::from_fn(|k| -0.8 * r[k]),
+        ]);
+        let pair = Pair::from_separation(&kernel, xij);
+        let state = |k: usize| PairState::<2> {
+            v: Vector([0.3 - 0.1 * k as Real, 0.2 * k as Real]),
+            rho: 1000.0 + 3.0 * k as Real,
+            p: 500.0 - 70.0 * k as Real,
+            m: 0.1,
+            psi: 0.0,
+        };
+        let si = PairState::<2, Lanes32>::splat(&state(9));
+        let sj = PairState {
+            v: Vector(std::array::from_fn(|c| {
+                <Lanes32 as Lane>::from_fn(|k| state(k).v[c])
+            })),
+            rho: <Lanes32 as Lane>::from_fn(|k| state(k).rho),
+            p: <Lanes32 as Lane>::from_fn(|k| state(k).p),
+            m: <Lanes32 as Lane>::from_fn(|k| state(k).m),
+            psi: Lanes32::ZERO,
+        };
+        let (phys, params) = (
+            Setup::new(&Fluid::default(), &Boundary::default()).phys(1e-3),
+            Params {
+                diffusion: Diffusion::Fourtakas,
+                precision: Precision::Mixed,
+                ..Params::default()
+            },
+        );
+        let (a, d) = pair_terms(&si, &sj, &pair, &params, &phys);
+        for k in 0..7 {
+            assert_eq!(
+                (a[0].get(k), a[1].get(k), d.get(k)),
+                (0.0, 0.0, 0.0),
+                "lane {k}"
+            );
+        }
+        assert!(a[0].get(7) != 0.0 && d.get(7) != 0.0);
     }
 
     #[test]

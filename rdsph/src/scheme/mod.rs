@@ -27,7 +27,7 @@ pub mod shifting;
 use crate::boundary::PairState;
 use crate::eos::Tait;
 use crate::kernel::Kernel;
-use crate::math::{Lanes, Partials, Real, Scalar, Vector, LANES};
+use crate::math::{Lane, Partials, Real, Scalar, Vector};
 use crate::pairloop::{gather, wall_loads, Neighbourhood, Pair};
 use crate::particles::{Boundary, Fluid};
 use serde::{Deserialize, Serialize};
@@ -78,12 +78,17 @@ impl<const D: usize> ForceSums<D> {
         self.count += 1;
     }
 
-    /// Adds the terms of the next `n` fluid neighbours, one per lane.
+    /// Adds the terms of the next `n` fluid neighbours, one per lane (of `f64` or, mixed
+    /// precision, `f32` lanes).
     #[inline(always)]
-    pub fn add_fluid_lanes(&mut self, acc: Vector<D, Lanes>, rate: Lanes, n: usize) {
-        debug_assert_eq!(self.count % LANES, 0, "groups start at a multiple of LANES");
-        self.acc.add_lanes(acc.0, n);
-        self.rate.add_lanes([rate], n);
+    pub fn add_fluid_lanes<T: Lane>(&mut self, acc: Vector<D, T>, rate: T, n: usize) {
+        debug_assert_eq!(
+            self.count % T::WIDTH,
+            0,
+            "groups start at a multiple of the width"
+        );
+        T::add_to(acc.0, n, &mut self.acc);
+        T::add_to([rate], n, &mut self.rate);
         self.count += n;
     }
 

@@ -67,12 +67,12 @@ pub fn reconstruct<const D: usize, T: Scalar>(
     let s_j = T::select_lt(T::ZERO, aj_delta, aj_delta * d_i * inv, T::ZERO);
     let (mut l, mut r) = (phi_i + s_i, phi_j - s_j);
     if prod.any(|prod| prod.abs() < 1e-280) {
-        for (k, &prod) in prod.lanes().iter().enumerate() {
-            if prod.abs() < 1e-280 {
+        for k in 0..T::WIDTH {
+            if prod.get(k).abs() < 1e-280 {
                 // slopes so small that the shared denominator would underflow
-                let (a_i, a_j, delta) = (a_i.lanes()[k], a_j.lanes()[k], delta.lanes()[k]);
-                l.lanes_mut()[k] = phi_i.lanes()[k] + 0.5 * vanleer(a_i, delta);
-                r.lanes_mut()[k] = phi_j.lanes()[k] - 0.5 * vanleer(a_j, delta);
+                let (a_i, a_j, delta) = (a_i.get(k), a_j.get(k), delta.get(k));
+                l.set(k, phi_i.get(k) + 0.5 * vanleer(a_i, delta));
+                r.set(k, phi_j.get(k) - 0.5 * vanleer(a_j, delta));
             }
         }
     }

@@ -103,7 +103,7 @@ fn unknown_nested_key() {
         &e,
         FILE,
         "scheme.classical.beta",
-        "unknown field `beta`, expected one of `alpha`, `delta`, `diffusion`",
+        "unknown field `beta`, expected one of `alpha`, `delta`, `diffusion`, `precision`",
     );
     let e = fail(
         &edit("max = [1.0, 0.5] }", "max = [1.0, 0.5], x = 1 }"),

@@ -44,7 +44,17 @@ fn interp(series: &[(f64, f64)], t: f64) -> f64 {
 
 #[test]
 fn surge_front_matches_martin_moyce() {
-    let case = common::case("dambreak.toml", &[]);
+    surge_front(&[]);
+}
+
+/// The same run and bounds in mixed precision (`f32` pair terms, `f64` sums).
+#[test]
+fn surge_front_matches_martin_moyce_in_mixed_precision() {
+    surge_front(&["scheme.classical.precision=mixed"]);
+}
+
+fn surge_front(overrides: &[&str]) {
+    let case = common::case("dambreak.toml", overrides);
     let a: f64 = 1.0; // column width (m)
     let g = 9.81;
     let tscale = (2.0 * g / a).sqrt(); // T = t sqrt(2g/a)

@@ -36,6 +36,23 @@ fn one_and_two_threads_give_identical_bits() {
 }
 
 #[test]
+fn mixed_precision_gives_identical_bits_for_one_and_two_threads() {
+    let case = common::case(
+        "dambreak.toml",
+        &["dx=0.0095", "scheme.classical.precision=mixed"],
+    );
+    let a = state_bits(1, &case);
+    let b = state_bits(2, &case);
+    assert!(
+        a == b,
+        "mixed-precision states differ between 1 and 2 threads"
+    );
+    // and it is not the double run
+    let double = state_bits(1, &common::case("dambreak.toml", &["dx=0.0095"]));
+    assert!(a != double);
+}
+
+#[test]
 fn particle_shifting_keeps_identical_bits() {
     // the shifting sweep is a gather too (walls, a free surface and a splash)
     let set = [

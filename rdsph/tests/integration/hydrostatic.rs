@@ -12,7 +12,19 @@ use rdsph::Simulation;
 
 #[test]
 fn still_water_stays_hydrostatic() {
-    let case = common::case("hydrostatic.toml", &[]);
+    still_water(&[]);
+}
+
+/// The same in mixed precision (`f32` pair terms, `f64` sums), with the same bounds: the
+/// hydrostatic balance is a cancellation of pressure terms some 1e3 times larger than
+/// their sum at the bottom, the first place `f32` round-off would show.
+#[test]
+fn still_water_stays_hydrostatic_in_mixed_precision() {
+    still_water(&["scheme.classical.precision=mixed"]);
+}
+
+fn still_water(overrides: &[&str]) {
+    let case = common::case("hydrostatic.toml", overrides);
     let mut sim = Simulation::<2, WendlandC2<2>>::new(&case, "hydrostatic.toml").unwrap();
     let g = 9.81;
     let rho0 = case.rho0;
