@@ -17,6 +17,9 @@ const SCHEMES: [&str; 3] = ["classical", "riemann", "rdivu"];
 /// acts within the short runs of these tests).
 const SHIFT: &str = "[scheme.shifting]\napply_to = \"all\"\ncoefficient = 20.0";
 
+/// A `[scheme.classical]` table that switches mixed precision on (`f32` pair terms).
+const MIXED: &str = "[scheme.classical]\nprecision = \"mixed\"";
+
 /// Two patches of `nx x ny` particles (spacing 0.01 m) at `x in [-nx dx, 0]` and
 /// `[0, nx dx]`, moving at `+1` and `-1 m/s`; `c0 = 20 m/s`. `extra` is appended to the
 /// `[scheme]` table.
@@ -193,8 +196,11 @@ fn colliding_patches_stay_mirror_symmetric() {
         .iter()
         .map(|k| (*k, ""))
         // shifting with its default free-surface band: its ramps keep the shift a smooth
-        // function of the pair sums, so round-off stays round-off (hard switches did not)
-        .chain([("rdivu", SHIFT), ("classical", SHIFT)]);
+        // function of the pair sums, so round-off stays round-off (hard switches did not);
+        // mixed precision keeps the symmetry too (a mirrored pair's f32 separation is the
+        // exact mirror of the other's), to the same bounds (measured 2.8e-17 m). With
+        // shifting its f32 round-off grows to 1e-11 m in 100 steps, past these f64 bounds.
+        .chain([("rdivu", SHIFT), ("classical", SHIFT), ("classical", MIXED)]);
     for (kind, extra) in runs {
         let case = patches_2d(kind, 20, 10, extra);
         let mut sim = Simulation::<2, WendlandC2<2>>::new(&case, "t.toml").unwrap();
