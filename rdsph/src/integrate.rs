@@ -16,6 +16,7 @@
 //!
 //! The step is `dt = C min(h/(c0 + max|u|), sqrt(h/max|a|), h^2 rho0/(8 mu), h/max c_psi)`.
 
+use crate::eos::Tait;
 use crate::math::{Real, Vector};
 use crate::particles::Fluid;
 use crate::scheme::Rate;
@@ -94,6 +95,85 @@ pub fn kick<const D: usize>(fluid: &mut Fluid<D>, rates: &[Rate<D>], half: &Half
             .with_min_len(1024)
             .for_each(|((psi, hpsi), r)| *psi = *hpsi + r.dpsi * h);
     }
+}
+
+/// The largest values over the fluid that bound the next step (SCHEME.md section 8).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Maxima {
+    /// `max |u|^2` (m^2/s^2).
+    pub speed2: Real,
+    /// `max |a|^2` of the rates (m^2/s^4).
+    pub acc2: Real,
+    /// Largest cleaning speed (m/s); `0` without cleaning.
+    pub c_psi: Real,
+}
+
+impl Maxima {
+    /// Lane-wise maximum (exact, so the reduction order does not matter).
+    fn max(self, o: Self) -> Self {
+        Self {
+            speed2: self.speed2.max(o.speed2),
+            acc2: self.acc2.max(o.acc2),
+            c_psi: self.c_psi.max(o.c_psi),
+        }
+    }
+}
+
+/// [`kick`] that also brings the pressure up to date (`p = eos(rho)`) and returns the
+/// [`Maxima`] of the new state for the next step, all in one pass over the particles
+/// instead of three: the same values, bit for bit, as [`kick`], then
+/// [`Tait::pressure`] and a separate reduction. `c_psi(p, rho)` is the cleaning speed of a
+/// particle (`0` without cleaning).
+pub fn kick_with_state<const D: usize>(
+    fluid: &mut Fluid<D>,
+    rates: &[Rate<D>],
+    half: &HalfStep<D>,
+    dt: Real,
+    eos: &Tait,
+    c_psi: impl Fn(Real, Real) -> Real + Sync,
+) -> Maxima {
+    let h = 0.5 * dt;
+    if half.psi.len() == fluid.len() {
+        (&mut fluid.psi[..], &half.psi[..])
+            .into_par_iter()
+            .zip(rates)
+            .with_min_len(1024)
+            .for_each(|((psi, hpsi), r)| *psi = *hpsi + r.dpsi * h);
+    }
+    (&mut fluid.v[..], &mut fluid.rho[..], &mut fluid.p[..])
+        .into_par_iter()
+        .zip((&half.v[..], &half.rho[..]))
+        .zip(rates)
+        .with_min_len(1024)
+        .map(|(((v, rho, p), (hv, hrho)), r)| {
+            *v = *hv + r.acc * h;
+            *rho = *hrho + r.drho * h;
+            *p = eos.pressure(*rho);
+            Maxima {
+                speed2: v.norm2(),
+                acc2: r.acc.norm2(),
+                c_psi: c_psi(*p, *rho),
+            }
+        })
+        .reduce(Maxima::default, Maxima::max)
+}
+
+/// [`Maxima`] of the current state, in a pass of its own.
+pub fn maxima<const D: usize>(
+    fluid: &Fluid<D>,
+    rates: &[Rate<D>],
+    c_psi: impl Fn(Real, Real) -> Real + Sync,
+) -> Maxima {
+    (&fluid.v[..], &fluid.p[..], &fluid.rho[..])
+        .into_par_iter()
+        .zip(rates)
+        .with_min_len(1024)
+        .map(|((v, &p, &rho), r)| Maxima {
+            speed2: v.norm2(),
+            acc2: r.acc.norm2(),
+            c_psi: c_psi(p, rho),
+        })
+        .reduce(Maxima::default, Maxima::max)
 }
 
 /// Inputs of the time-step bound.
@@ -181,5 +261,52 @@ mod tests {
         assert!((time_step(&l, 0.0, 0.0, 0.0) - 0.2 * 0.001).abs() < 1e-15);
         assert!((time_step(&l, 0.0, 1e6, 0.0) - 0.2 * 1e-4).abs() < 1e-15);
         assert!((time_step(&l, 0.0, 0.0, 100.0) - 0.2 * 1e-4).abs() < 1e-15);
+    }
+
+    /// The fused kick gives bitwise the kick, the EOS pass and the separate reduction,
+    /// with and without `psi`, on a state whose maxima sit at different particles.
+    #[test]
+    fn fused_kick_is_kick_then_pressure_then_maxima() {
+        let eos = Tait::new(1000.0, 20.0, 7.0);
+        let c_psi = |p: Real, rho: Real| 3.0 * (p.max(0.0) / rho).sqrt();
+        for with_psi in [false, true] {
+            let mut f = Fluid::<2>::default();
+            let mut rates = Vec::new();
+            for k in 0..3000 {
+                let s = (k as Real * 0.37).sin();
+                f.push(
+                    Vector([k as Real * 1e-3, s]),
+                    Vector([s, (k as Real * 0.11).cos()]),
+                    1000.0 + 5.0 * s,
+                    0.0,
+                    1.0,
+                );
+                f.psi[k] = 10.0 * s;
+                rates.push(Rate {
+                    acc: Vector([(k as Real * 0.05).cos() * 30.0, -9.81]),
+                    drho: 40.0 * (k as Real * 0.21).sin(),
+                    dpsi: 7.0 * s,
+                });
+            }
+            let mut half = HalfStep::default();
+            kick_drift(&mut f, &rates, &mut half, 1e-3, with_psi);
+            let mut a = f.clone();
+            kick(&mut a, &rates, &half, 1e-3);
+            for k in 0..a.len() {
+                a.p[k] = eos.pressure(a.rho[k]);
+            }
+            let expected = maxima(&a, &rates, c_psi);
+            let mut b = f.clone();
+            let got = kick_with_state(&mut b, &rates, &half, 1e-3, &eos, c_psi);
+            assert_eq!(got, expected);
+            assert!(got.speed2 > 0.0 && got.acc2 > 0.0 && got.c_psi > 0.0);
+            let bits = |f: &Fluid<2>| -> Vec<u64> {
+                (0..f.len())
+                    .flat_map(|k| [f.v[k][0], f.v[k][1], f.rho[k], f.p[k], f.psi[k]])
+                    .map(Real::to_bits)
+                    .collect()
+            };
+            assert_eq!(bits(&a), bits(&b));
+        }
     }
 }

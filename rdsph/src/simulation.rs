@@ -9,7 +9,9 @@ use crate::boundary::mirror;
 use crate::case::geometry::{build, WallInfo};
 use crate::case::{Case, CaseError, OnExit};
 use crate::eos::Tait;
-use crate::integrate::{kick, kick_drift, time_step, HalfStep, StepLimits};
+use crate::integrate::{
+    kick, kick_drift, kick_with_state, maxima, time_step, HalfStep, Maxima, StepLimits,
+};
 use crate::io::checkpoint as ckpt;
 use crate::io::vtk::{Snapshot, Values};
 use crate::io::{OutputDir, OutputError, Summary};
@@ -449,32 +451,25 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
     /// The time step of SCHEME.md section 8 at the current state; with cleaning it is also
     /// bounded by `h / max_i c_i`, `c_i` the decay speed of `psi`.
     fn next_dt(&self) -> Real {
-        let (vmax2, amax2) = self
-            .fluid
-            .v
-            .par_iter()
-            .zip(&self.rates)
-            .map(|(v, r)| (v.norm2(), r.acc.norm2()))
-            .reduce(|| (0.0, 0.0), |a, b| (a.0.max(b.0), a.1.max(b.1)));
+        self.dt_from(maxima(&self.fluid, &self.rates, self.cleaning_speed()))
+    }
+
+    /// The cleaning speed of a particle from its `(p, rho)`: zero without cleaning.
+    fn cleaning_speed(&self) -> impl Fn(Real, Real) -> Real + Sync {
+        let cleaning = self.scheme.cleaning();
+        let c0 = self.phys.eos.c0;
+        move |p, rho| cleaning.map_or(0.0, |c| c.speed(p, rho, c0))
+    }
+
+    /// The step bound from the fluid's [`Maxima`] and the bodies' speeds.
+    fn dt_from(&self, m: Maxima) -> Real {
         let vbody = self
             .bodies
             .iter()
             .map(|b| b.max_speed())
             .fold(0.0, Real::max);
-        let vmax2 = vmax2.max(vbody * vbody);
-        let max_c_psi = match self.scheme.cleaning() {
-            Some(c) => {
-                let c0 = self.phys.eos.c0;
-                self.fluid
-                    .p
-                    .par_iter()
-                    .zip(&self.fluid.rho)
-                    .map(|(&p, &rho)| c.speed(p, rho, c0))
-                    .reduce(|| 0.0, Real::max)
-            }
-            None => 0.0,
-        };
-        time_step(&self.limits, vmax2.sqrt(), amax2.sqrt(), max_c_psi)
+        let vmax2 = m.speed2.max(vbody * vbody);
+        time_step(&self.limits, vmax2.sqrt(), m.acc2.sqrt(), m.c_psi)
     }
 
     /// One time step of length `self.dt` (see [`crate::integrate`]).
@@ -504,11 +499,20 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
         self.clock.integration += (t2 - t1).as_secs_f64();
         self.evaluate();
         let t3 = Instant::now();
-        kick(&mut self.fluid, &self.rates, &self.half, dt);
         let eos = self.phys.eos;
-        // open sides: relax the damping zones over the whole step (operator splitting)
-        self.open.relax(&mut self.fluid, &eos, dt);
-        self.update_pressure();
+        // the kick, the pressures and the next step's maxima in one pass, unless damping
+        // zones change the state after the kick
+        let fused = self.open.is_empty().then(|| {
+            let c_psi = self.cleaning_speed();
+            kick_with_state(&mut self.fluid, &self.rates, &self.half, dt, &eos, c_psi)
+        });
+        if fused.is_none() {
+            kick(&mut self.fluid, &self.rates, &self.half, dt);
+            // open sides: relax the damping zones over the whole step (operator splitting)
+            self.open.relax(&mut self.fluid, &eos, dt);
+            self.update_pressure();
+        }
+        // (shifting moves positions only: the maxima stand)
         self.shift(dt);
         let g = self.phys.gravity;
         for b in &mut self.bodies {
@@ -517,7 +521,10 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
         }
         self.time += dt;
         self.steps += 1;
-        self.dt = self.next_dt();
+        self.dt = match fused {
+            Some(m) => self.dt_from(m),
+            None => self.next_dt(),
+        };
         self.clock.integration += t3.elapsed().as_secs_f64();
     }
 
