@@ -198,6 +198,7 @@ fn rdivu_forces(c: &mut Criterion) {
         beta: params.beta(),
         cleaning: Some(cleaning),
         phys: &sim.phys,
+        precision: Default::default(),
     };
     let mut out = vec![Rate::default(); sim.fluid.len()];
     c.bench_function("sweep/forces_rdivu", |b| {

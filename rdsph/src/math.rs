@@ -219,6 +219,9 @@ pub trait Scalar:
     const ZERO: Self;
     /// Number of lanes.
     const WIDTH: usize;
+    /// A positive product below which a shared denominator is treated as underflowed
+    /// (its reciprocal would overflow): `1e-280` for `f64`, `1e-36` for `f32`.
+    const TINY: Real;
     /// `v` in every lane.
     fn splat(v: Real) -> Self;
     /// Square root.
@@ -245,6 +248,7 @@ pub trait Scalar:
 impl Scalar for Real {
     const ZERO: Self = 0.0;
     const WIDTH: usize = 1;
+    const TINY: Real = 1e-280;
     #[inline(always)]
     fn splat(v: Real) -> Self {
         v
@@ -458,6 +462,7 @@ impl Neg for Lanes {
 impl Scalar for Lanes {
     const ZERO: Self = Lanes([0.0; LANES]);
     const WIDTH: usize = LANES;
+    const TINY: Real = 1e-280;
     #[inline(always)]
     fn splat(v: Real) -> Self {
         lane_ops::splat(v)

@@ -299,6 +299,21 @@ impl<const D: usize, K: Kernel<D>> Neighbourhood<'_, D, K> {
         self.each_inside(x, grid, points, |j| f(j, &self.geometry(x, &points[j])));
     }
 
+    /// The geometry of the pairs `(x_i, x_j)`, `j` in `js`, in lanes of `T` (separations
+    /// formed in `f64`, then rounded to the lane type). A method, not a closure, so that
+    /// it is inlined at both of its calls.
+    #[inline(always)]
+    fn lane_geometry<T: Lane, const W: usize>(
+        &self,
+        xi: &Vector<D>,
+        js: &[usize; W],
+    ) -> Pair<D, T> {
+        let xij = Vector(std::array::from_fn(|c| {
+            T::from_fn(|k| xi[c] - self.fluid_x[js[k]][c])
+        }));
+        Pair::from_separation(&self.kernel, xij)
+    }
+
     /// Hands the listed fluid neighbours of `i` inside the support to `f` in groups of
     /// `W` (the width of the lane type `T`), with their geometry in lanes:
     /// `f(js, n, pair)`, the first `n` of `js` real, the others repeating the last real
@@ -314,12 +329,6 @@ impl<const D: usize, K: Kernel<D>> Neighbourhood<'_, D, K> {
         debug_assert_eq!(W, T::WIDTH);
         let xi = &self.fluid_x[i];
         let s2 = self.kernel.support() * self.kernel.support();
-        let geometry = |js: &[usize; W]| {
-            let xij = Vector(std::array::from_fn(|c| {
-                T::from_fn(|k| xi[c] - self.fluid_x[js[k]][c])
-            }));
-            Pair::from_separation(&self.kernel, xij)
-        };
         let mut js = [0; W];
         let mut n = 0;
         list.for_each_fluid(i, self.fluid_grid, |j| {
@@ -327,7 +336,7 @@ impl<const D: usize, K: Kernel<D>> Neighbourhood<'_, D, K> {
                 js[n] = j;
                 n += 1;
                 if n == W {
-                    T::hand(inter, i, &js, W, &geometry(&js), acc);
+                    T::hand(inter, i, &js, W, &self.lane_geometry(xi, &js), acc);
                     n = 0;
                 }
             }
@@ -335,7 +344,7 @@ impl<const D: usize, K: Kernel<D>> Neighbourhood<'_, D, K> {
         if n > 0 {
             let last = js[n - 1];
             js[n..].fill(last);
-            T::hand(inter, i, &js, n, &geometry(&js), acc);
+            T::hand(inter, i, &js, n, &self.lane_geometry(xi, &js), acc);
         }
     }
 
@@ -355,7 +364,7 @@ impl<const D: usize, K: Kernel<D>> Neighbourhood<'_, D, K> {
 
     /// [`Neighbourhood::one`] with the lane width fixed at compile time (`MIXED`: the
     /// `f32` lanes), so that a sweep's loop holds one lane form only.
-    #[inline(always)]
+    #[inline]
     fn one_in<I: Interaction<D>, const MIXED: bool>(&self, i: usize, inter: &I) -> I::Out {
         let xi = &self.fluid_x[i];
         let mut acc = inter.init(i);

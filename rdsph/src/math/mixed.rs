@@ -254,6 +254,7 @@ impl Neg for Lanes32 {
 impl Scalar for Lanes32 {
     const ZERO: Self = Lanes32([0.0; LANES32]);
     const WIDTH: usize = LANES32;
+    const TINY: Real = 1e-36;
     /// `v` rounded to `f32` in every lane.
     #[inline(always)]
     fn splat(v: Real) -> Self {

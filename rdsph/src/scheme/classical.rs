@@ -240,7 +240,7 @@ impl<const D: usize> Interaction<D> for Forces<'_, D> {
 mod tests {
     use super::*;
     use crate::eos::Tait;
-    use crate::scheme::lanes_check::{assert_lanes_match, block, Setup};
+    use crate::scheme::lanes_check::{assert_lanes_match, block, relative_deviation, Setup};
 
     /// The lane (SIMD) form of the sweep gives bitwise the per-pair form, with every
     /// option of the pair function on, in 2-D and 3-D. `c0 = 20 m/s` puts most Fourtakas
@@ -266,14 +266,12 @@ mod tests {
         }
     }
 
-    /// Largest deviation of the mixed-precision sweep from the double one over the block,
-    /// relative to the largest `|du/dt|` and `|drho/dt|` of the double sweep, with the
-    /// mixed sweep run over lists built with a skin (so that listed pairs outside the
-    /// support are handed to the `f32` lanes too and must add nothing).
+    /// Largest deviation of the mixed-precision sweep from the double one over the block
+    /// ([`relative_deviation`]), with the mixed sweep run over lists built with a skin (so
+    /// that listed pairs outside the support are handed to the `f32` lanes too and must
+    /// add nothing).
     fn mixed_deviation<const D: usize>(n: usize, diffusion: Diffusion) -> (Real, Real) {
-        use crate::kernel::{Kernel, WendlandC2};
-        use crate::neighbours::{CellGrid, NeighbourList};
-        use crate::pairloop::{gather_vec, Neighbourhood};
+        use crate::pairloop::gather_vec;
         let (fluid, boundary) = block::<D>(n, 0.01, false);
         let setup = Setup::new(&fluid, &boundary);
         let phys = setup.phys(1e-3);
@@ -289,41 +287,13 @@ mod tests {
             &setup.neighbourhood(),
             &Forces::new(&fluid, &boundary, double, &phys),
         );
-        // lists with a skin of 0.3 h: about a third more listed pairs than inside ones
-        let kernel = WendlandC2::<D>::new(1.3 * 0.01);
-        let radius = kernel.support() + 0.3 * kernel.h();
-        let grids = (
-            CellGrid::build(&fluid.x, radius),
-            CellGrid::build(&boundary.x, radius),
+        // a skin of 0.3 h: about a third more listed pairs than inside ones
+        let skin = setup.with_skin(0.3);
+        let approx = gather_vec(
+            &skin.neighbourhood(&fluid, &boundary),
+            &Forces::new(&fluid, &boundary, mixed, &phys),
         );
-        let mut nb = Neighbourhood {
-            kernel,
-            fluid_x: &fluid.x,
-            fluid_grid: &grids.0,
-            wall_x: &boundary.x,
-            wall_grid: &grids.1,
-            list: None,
-        };
-        let mut list = NeighbourList::default();
-        nb.list_into(&mut list);
-        nb.list = Some(&list);
-        let approx = gather_vec(&nb, &Forces::new(&fluid, &boundary, mixed, &phys));
-        let max = |f: &dyn Fn(&Rate<D>, &Rate<D>) -> Real| {
-            exact
-                .iter()
-                .zip(&approx)
-                .map(|(a, b)| f(a, b))
-                .fold(0.0, Real::max)
-        };
-        let g = phys.gravity;
-        let acc_scale = max(&|a, _| (a.acc - g).norm());
-        let drho_scale = max(&|a, _| a.drho.abs());
-        let acc_err = max(&|a, b| (a.acc - b.acc).norm());
-        let drho_err = max(&|a, b| (a.drho - b.drho).abs());
-        assert!(approx
-            .iter()
-            .all(|r| r.acc.is_finite() && r.drho.is_finite()));
-        (acc_err / acc_scale, drho_err / drho_scale)
+        relative_deviation(&exact, &approx, phys.gravity)
     }
 
     /// Mixed precision changes the rates by `f32` round-off only: each pair term carries

@@ -15,7 +15,7 @@
 
 use super::Physics;
 use crate::boundary::{mirror, PairState};
-use crate::math::{Lanes, Matrix, Partials, Real, Scalar, Vector, LANES};
+use crate::math::{Lane, Lanes, Matrix, Partials, Real, Scalar, Vector, LANES};
 use crate::pairloop::{Interaction, Pair};
 use crate::particles::{Boundary, Fluid};
 
@@ -66,16 +66,15 @@ impl<const D: usize> Slopes<D> {
     }
 }
 
-impl<const D: usize> Slopes<D, Lanes> {
-    /// The slopes of particles `js`, one per lane.
+impl<const D: usize, T: Lane> Slopes<D, T> {
+    /// The slopes of particles `js` (`W` the lane width), one per lane.
     #[inline(always)]
-    pub fn of_particles(g: &[Gradients<D>], js: &[usize; LANES]) -> Self {
+    pub fn of_particles<const W: usize>(g: &[Gradients<D>], js: &[usize; W]) -> Self {
+        debug_assert_eq!(W, T::WIDTH);
         Slopes {
-            p: Vector(std::array::from_fn(|c| Lanes::from_fn(|k| g[js[k]].p[c]))),
+            p: Vector(std::array::from_fn(|c| T::from_fn(|k| g[js[k]].p[c]))),
             u: std::array::from_fn(|a| {
-                Vector(std::array::from_fn(|c| {
-                    Lanes::from_fn(|k| g[js[k]].u.0[a][c])
-                }))
+                Vector(std::array::from_fn(|c| T::from_fn(|k| g[js[k]].u.0[a][c])))
             }),
         }
     }

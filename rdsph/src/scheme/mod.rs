@@ -217,6 +217,7 @@ impl Scheme {
             beta: params.beta(),
             cleaning: self.cleaning(),
             phys,
+            precision: params.precision,
         }
     }
 
@@ -414,6 +415,71 @@ pub(crate) mod lanes_check {
                 wall_pressure: WallPressure::NoTension,
             }
         }
+    }
+
+    /// Grids and lists of a [`Setup`]'s block built with a skin: lists that hold pairs
+    /// beyond the support, as a run's Verlet lists do.
+    pub struct Skin<const D: usize> {
+        kernel: WendlandC2<D>,
+        grids: (CellGrid<D>, CellGrid<D>),
+        list: NeighbourList<D>,
+    }
+
+    impl<const D: usize> Setup<'_, D> {
+        /// Lists built with radius `support + skin_h h`.
+        pub fn with_skin(&self, skin_h: Real) -> Skin<D> {
+            let radius = self.kernel.support() + skin_h * self.kernel.h();
+            let mut skin = Skin {
+                kernel: self.kernel,
+                grids: (
+                    CellGrid::build(&self.fluid.x, radius),
+                    CellGrid::build(&self.boundary.x, radius),
+                ),
+                list: NeighbourList::default(),
+            };
+            let mut list = NeighbourList::default();
+            skin.neighbourhood(self.fluid, self.boundary)
+                .list_into(&mut list);
+            skin.list = list;
+            skin
+        }
+    }
+
+    impl<const D: usize> Skin<D> {
+        /// The neighbourhood over these lists (grids only before they are built).
+        pub fn neighbourhood<'a>(
+            &'a self,
+            fluid: &'a Fluid<D>,
+            boundary: &'a Boundary<D>,
+        ) -> Neighbourhood<'a, D, WendlandC2<D>> {
+            Neighbourhood {
+                kernel: self.kernel,
+                fluid_x: &fluid.x,
+                fluid_grid: &self.grids.0,
+                wall_x: &boundary.x,
+                wall_grid: &self.grids.1,
+                list: (!self.list.is_empty()).then_some(&self.list),
+            }
+        }
+    }
+
+    /// Largest deviation of the rates `b` from `a`, relative to the largest `|du/dt - g|`
+    /// and `|drho/dt|` of `a`: `(acc, drho)`. Asserts that `b` is finite.
+    pub fn relative_deviation<const D: usize>(
+        a: &[Rate<D>],
+        b: &[Rate<D>],
+        g: Vector<D>,
+    ) -> (Real, Real) {
+        assert!(b.iter().all(|r| r.acc.is_finite() && r.drho.is_finite()));
+        let max = |f: &dyn Fn(&Rate<D>, &Rate<D>) -> Real| {
+            a.iter().zip(b).map(|(a, b)| f(a, b)).fold(0.0, Real::max)
+        };
+        let acc_scale = max(&|a, _| (a.acc - g).norm());
+        let drho_scale = max(&|a, _| a.drho.abs());
+        (
+            max(&|a, b| (a.acc - b.acc).norm()) / acc_scale,
+            max(&|a, b| (a.drho - b.drho).abs()) / drho_scale,
+        )
     }
 
     /// Asserts that the lane form of `inter` (it must have one) gives bitwise the

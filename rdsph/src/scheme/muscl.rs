@@ -66,9 +66,9 @@ pub fn reconstruct<const D: usize, T: Scalar>(
     let s_i = T::select_lt(T::ZERO, ai_delta, ai_delta * d_j * inv, T::ZERO);
     let s_j = T::select_lt(T::ZERO, aj_delta, aj_delta * d_i * inv, T::ZERO);
     let (mut l, mut r) = (phi_i + s_i, phi_j - s_j);
-    if prod.any(|prod| prod.abs() < 1e-280) {
+    if prod.any(|prod| prod.abs() < T::TINY) {
         for k in 0..T::WIDTH {
-            if prod.get(k).abs() < 1e-280 {
+            if prod.get(k).abs() < T::TINY {
                 // slopes so small that the shared denominator would underflow
                 let (a_i, a_j, delta) = (a_i.get(k), a_j.get(k), delta.get(k));
                 l.set(k, phi_i.get(k) + 0.5 * vanleer(a_i, delta));

@@ -29,7 +29,8 @@ use super::riemann::{intermediate_velocity_with, star_with, Beta, Side};
 use super::{viscous_acceleration, ForceSums, Physics, Rate};
 use crate::boundary::{mirror, PairState};
 use crate::eos::Tait;
-use crate::math::{Lanes, Real, Scalar, Vector, LANES};
+use crate::math::{Lane, Lanes, Lanes32, Real, Scalar, Vector, LANES, LANES32};
+use crate::pairloop::Precision;
 use crate::pairloop::{Interaction, Pair};
 use crate::particles::{Boundary, Fluid};
 use serde::{Deserialize, Serialize};
@@ -227,6 +228,8 @@ pub struct Forces<'a, const D: usize> {
     pub cleaning: Option<Cleaning>,
     /// Physical constants.
     pub phys: &'a Physics<D>,
+    /// Arithmetic of the fluid pair terms (`scheme.riemann.precision`).
+    pub precision: Precision,
 }
 
 impl<const D: usize> Forces<'_, D> {
@@ -256,12 +259,64 @@ impl<const D: usize> Forces<'_, D> {
     }
 }
 
+impl<const D: usize> Forces<'_, D> {
+    /// The pair terms of a group of `W` neighbours in lanes of `T` (the driver's groups),
+    /// with particle `i`'s state `si` and slopes `gi` in every lane.
+    #[inline(always)]
+    fn lane_terms<T: Lane, const W: usize>(
+        &self,
+        si: &PairState<D, T>,
+        gi: Option<&Slopes<D, T>>,
+        js: &[usize; W],
+        pair: &Pair<D, T>,
+    ) -> PairTerms<D, T> {
+        let sj = PairState::of_fluids(self.fluid, js, self.cleaning.is_some());
+        let x_ji = -pair.xij;
+        // `r` is never below 1e-30 m in a listed pair the double lanes see (they drop
+        // `r = 0`), so the guard changes no bit there; the `f32` lanes get every listed
+        // pair, and a coincident one must give zero terms, not `0/0`
+        let e = x_ji / pair.r.max(T::splat(1e-30));
+        let (sides, dp_eq) = match (self.gradients, gi) {
+            (Some(g), Some(gi)) => (
+                muscl_sides(
+                    si,
+                    &sj,
+                    gi,
+                    &Slopes::of_particles(g, js),
+                    &e,
+                    &x_ji,
+                    &self.phys.eos,
+                ),
+                T::ZERO,
+            ),
+            _ => (
+                first_order_sides(si, &sj, &e),
+                T::splat(self.phys.eos.rho0) * Vector::lift(&self.phys.gravity).dot(&x_ji),
+            ),
+        };
+        pair_terms(
+            si,
+            &sj,
+            &sides.0,
+            &sides.1,
+            dp_eq,
+            &e,
+            pair,
+            self.beta,
+            self.cleaning.is_some(),
+            self.phys,
+        )
+    }
+}
+
 /// Accumulator of the force sweep: particle `i`'s own state and slopes (loaded once, also
 /// in every lane) and its sums of `du/dt` and `div`.
 pub struct Sums<const D: usize> {
     si: PairState<D>,
     si_lanes: PairState<D, Lanes>,
     slopes_lanes: Option<Slopes<D, Lanes>>,
+    si_lanes32: PairState<D, Lanes32>,
+    slopes_lanes32: Option<Slopes<D, Lanes32>>,
     sums: ForceSums<D>,
 }
 
@@ -271,10 +326,13 @@ impl<const D: usize> Interaction<D> for Forces<'_, D> {
     #[inline(always)]
     fn init(&self, i: usize) -> Sums<D> {
         let si = PairState::of_fluid(self.fluid, i);
+        let slopes = self.gradients.map(|g| Slopes::of(&g[i]));
         Sums {
             si,
             si_lanes: PairState::splat(&si),
-            slopes_lanes: self.gradients.map(|g| Slopes::splat(&Slopes::of(&g[i]))),
+            slopes_lanes: slopes.as_ref().map(Slopes::splat),
+            si_lanes32: PairState::splat(&si),
+            slopes_lanes32: slopes.as_ref().map(Slopes::splat),
             sums: ForceSums::default(),
         }
     }
@@ -320,40 +378,25 @@ impl<const D: usize> Interaction<D> for Forces<'_, D> {
         pair: &Pair<D, Lanes>,
         acc: &mut Sums<D>,
     ) {
-        let si = &acc.si_lanes;
-        let sj = PairState::of_fluids(self.fluid, js, self.cleaning.is_some());
-        let x_ji = -pair.xij;
-        let e = x_ji / pair.r;
-        let (sides, dp_eq) = match (self.gradients, &acc.slopes_lanes) {
-            (Some(g), Some(gi)) => (
-                muscl_sides(
-                    si,
-                    &sj,
-                    gi,
-                    &Slopes::of_particles(g, js),
-                    &e,
-                    &x_ji,
-                    &self.phys.eos,
-                ),
-                Lanes::ZERO,
-            ),
-            _ => (
-                first_order_sides(si, &sj, &e),
-                Lanes::splat(self.phys.eos.rho0) * Vector::lift(&self.phys.gravity).dot(&x_ji),
-            ),
-        };
-        let t = pair_terms(
-            si,
-            &sj,
-            &sides.0,
-            &sides.1,
-            dp_eq,
-            &e,
-            pair,
-            self.beta,
-            self.cleaning.is_some(),
-            self.phys,
-        );
+        let t = self.lane_terms(&acc.si_lanes, acc.slopes_lanes.as_ref(), js, pair);
+        acc.sums.add_fluid_lanes(t.acc, t.div, n);
+    }
+    /// The terms hold `grad W` (zero beyond the support, where `e` stays finite); `e`
+    /// is guarded against `r = 0`.
+    fn mixed(&self) -> bool {
+        self.precision == Precision::Mixed
+    }
+    /// The pair terms of `LANES32` neighbours in `f32`.
+    #[inline(always)]
+    fn fluid_lanes32(
+        &self,
+        _i: usize,
+        js: &[usize; LANES32],
+        n: usize,
+        pair: &Pair<D, Lanes32>,
+        acc: &mut Sums<D>,
+    ) {
+        let t = self.lane_terms(&acc.si_lanes32, acc.slopes_lanes32.as_ref(), js, pair);
         acc.sums.add_fluid_lanes(t.acc, t.div, n);
     }
     #[inline(always)]
@@ -569,6 +612,7 @@ mod tests {
                 beta,
                 cleaning: cleaning.then(Cleaning::default),
                 phys: &phys,
+                precision: Default::default(),
             };
             assert_lanes_match(&setup.neighbourhood(), &forces);
         }
@@ -582,5 +626,66 @@ mod tests {
     #[test]
     fn lane_sweep_is_bitwise_the_pair_sweep_3d() {
         lanes_match_pairs::<3>(7);
+    }
+
+    /// Mixed precision (the force sweep in `f32` lanes, over lists with a skin of 0.3 h;
+    /// the gradients stay `f64`) against double: the rates' largest deviation relative to
+    /// the largest rate, for MUSCL and first order, with and without cleaning, 2-D and
+    /// 3-D.
+    fn mixed_deviation<const D: usize>(n: usize) -> Vec<(Real, Real)> {
+        use crate::pairloop::gather_vec;
+        use crate::scheme::gradient::GradientSweep;
+        use crate::scheme::lanes_check::{block, relative_deviation, Setup};
+        let (fluid, boundary) = block::<D>(n, 0.01, true);
+        let setup = Setup::new(&fluid, &boundary);
+        let skin = setup.with_skin(0.3);
+        let mut out = Vec::new();
+        for (muscl, cleaning, viscosity) in [(true, true, 1e-3), (false, false, 0.0)] {
+            let phys = setup.phys(viscosity);
+            let rates = |precision: Precision| {
+                let nb = match precision {
+                    Precision::Double => setup.neighbourhood(),
+                    Precision::Mixed => skin.neighbourhood(&fluid, &boundary),
+                };
+                let sweep = GradientSweep {
+                    fluid: &fluid,
+                    boundary: &boundary,
+                    phys: &phys,
+                };
+                let gradients = gather_vec(&nb, &sweep);
+                let forces = Forces {
+                    fluid: &fluid,
+                    boundary: &boundary,
+                    gradients: muscl.then_some(&gradients[..]),
+                    beta: Beta::Limited { eta: 3.0 },
+                    cleaning: cleaning.then(Cleaning::default),
+                    phys: &phys,
+                    precision,
+                };
+                gather_vec(&nb, &forces)
+            };
+            let (exact, approx) = (rates(Precision::Double), rates(Precision::Mixed));
+            out.push(relative_deviation(&exact, &approx, phys.gravity));
+        }
+        out
+    }
+
+    /// Mixed precision changes the R-div(u) rates by `f32` round-off only, as for the
+    /// classical scheme (`classical::tests`), with the same bound: the pair terms go
+    /// through the MUSCL limiter, two EOS series and the Riemann solver, each a few `f32`
+    /// operations deep, and the deviation stays some 1e-7 to 1e-6 of the largest rate
+    /// (printed).
+    #[test]
+    fn mixed_precision_is_the_double_sweep_to_f32_round_off() {
+        let d2 = mixed_deviation::<2>(17);
+        let d3 = mixed_deviation::<3>(7);
+        for (a, d) in d2.into_iter().chain(d3) {
+            println!("relative deviation: du/dt {a:.2e}, drho/dt {d:.2e}");
+            assert!(a < 5e-6 && d < 5e-6, "relative deviation {a:.2e} {d:.2e}");
+            assert!(
+                a > 0.0 && d > 0.0,
+                "mixed precision should not be bitwise double"
+            );
+        }
     }
 }

@@ -85,6 +85,12 @@ pub struct Params {
     /// (SCHEME.md section 5); `false` uses the raw particle values (first order).
     /// Default true.
     pub muscl: bool,
+    /// Arithmetic of the fluid-fluid pair terms of the force sweep: `"double"` (default)
+    /// or `"mixed"` (`f32` pair terms from `f64` separations, `f64` sums;
+    /// [`crate::math::Lanes32`]). The gradient sweep and the wall pairs stay `f64` (the
+    /// gradient sweep's pair is light: in `f32` it was no faster, 18.9 against 17.8 ms
+    /// per step on the benchmark dam break).
+    pub precision: crate::pairloop::Precision,
 }
 
 impl Default for Params {
@@ -93,6 +99,7 @@ impl Default for Params {
             beta: BetaKind::Limited,
             eta: 3.0,
             muscl: true,
+            precision: crate::pairloop::Precision::Double,
         }
     }
 }

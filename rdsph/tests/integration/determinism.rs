@@ -50,6 +50,19 @@ fn mixed_precision_gives_identical_bits_for_one_and_two_threads() {
     // and it is not the double run
     let double = state_bits(1, &common::case("dambreak.toml", &["dx=0.0095"]));
     assert!(a != double);
+    // R-div(u) in mixed precision too
+    let rdivu = common::case(
+        "dambreak.toml",
+        &[
+            "dx=0.0095",
+            "scheme.kind=rdivu",
+            "scheme.riemann.precision=mixed",
+        ],
+    );
+    assert!(
+        state_bits(1, &rdivu) == state_bits(2, &rdivu),
+        "rdivu, mixed"
+    );
 }
 
 #[test]

@@ -20,6 +20,9 @@ const SHIFT: &str = "[scheme.shifting]\napply_to = \"all\"\ncoefficient = 20.0";
 /// A `[scheme.classical]` table that switches mixed precision on (`f32` pair terms).
 const MIXED: &str = "[scheme.classical]\nprecision = \"mixed\"";
 
+/// The same for the Riemann schemes (`[scheme.riemann]`: gradient and force sweeps).
+const MIXED_RIEMANN: &str = "[scheme.riemann]\nprecision = \"mixed\"";
+
 /// Two patches of `nx x ny` particles (spacing 0.01 m) at `x in [-nx dx, 0]` and
 /// `[0, nx dx]`, moving at `+1` and `-1 m/s`; `c0 = 20 m/s`. `extra` is appended to the
 /// `[scheme]` table.
@@ -160,6 +163,9 @@ fn scheme_options_conserve_momentum_too() {
         // particle shifting moves positions only: momentum is untouched
         ("rdivu", SHIFT),
         ("classical", SHIFT),
+        // mixed precision: each pair's f32 terms are still exactly opposite from i and j
+        ("classical", MIXED),
+        ("rdivu", MIXED_RIEMANN),
     ];
     for (kind, extra) in variants {
         let (drift, peak) = run_and_check::<2>(&patches_2d(kind, 12, 8, extra), 100);
@@ -200,7 +206,12 @@ fn colliding_patches_stay_mirror_symmetric() {
         // mixed precision keeps the symmetry too (a mirrored pair's f32 separation is the
         // exact mirror of the other's), to the same bounds (measured 2.8e-17 m). With
         // shifting its f32 round-off grows to 1e-11 m in 100 steps, past these f64 bounds.
-        .chain([("rdivu", SHIFT), ("classical", SHIFT), ("classical", MIXED)]);
+        .chain([
+            ("rdivu", SHIFT),
+            ("classical", SHIFT),
+            ("classical", MIXED),
+            ("rdivu", MIXED_RIEMANN),
+        ]);
     for (kind, extra) in runs {
         let case = patches_2d(kind, 20, 10, extra);
         let mut sim = Simulation::<2, WendlandC2<2>>::new(&case, "t.toml").unwrap();
