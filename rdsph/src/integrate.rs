@@ -88,6 +88,11 @@ pub fn kick<const D: usize>(fluid: &mut Fluid<D>, rates: &[Rate<D>], half: &Half
             *v = *hv + r.acc * h;
             *rho = *hrho + r.drho * h;
         });
+    kick_psi(fluid, rates, half, h);
+}
+
+/// The second kick of `psi` (`h = dt/2`), when `half` holds it.
+fn kick_psi<const D: usize>(fluid: &mut Fluid<D>, rates: &[Rate<D>], half: &HalfStep<D>, h: Real) {
     if half.psi.len() == fluid.len() {
         (&mut fluid.psi[..], &half.psi[..])
             .into_par_iter()
@@ -109,6 +114,22 @@ pub struct Maxima {
 }
 
 impl Maxima {
+    /// The values of one particle with velocity `v`, rates `r`, pressure `p` and density
+    /// `rho`.
+    #[inline(always)]
+    fn of<const D: usize>(
+        v: &Vector<D>,
+        r: &Rate<D>,
+        p: Real,
+        rho: Real,
+        c_psi: &impl Fn(Real, Real) -> Real,
+    ) -> Self {
+        Self {
+            speed2: v.norm2(),
+            acc2: r.acc.norm2(),
+            c_psi: c_psi(p, rho),
+        }
+    }
     /// Lane-wise maximum (exact, so the reduction order does not matter).
     fn max(self, o: Self) -> Self {
         Self {
@@ -133,13 +154,7 @@ pub fn kick_with_state<const D: usize>(
     c_psi: impl Fn(Real, Real) -> Real + Sync,
 ) -> Maxima {
     let h = 0.5 * dt;
-    if half.psi.len() == fluid.len() {
-        (&mut fluid.psi[..], &half.psi[..])
-            .into_par_iter()
-            .zip(rates)
-            .with_min_len(1024)
-            .for_each(|((psi, hpsi), r)| *psi = *hpsi + r.dpsi * h);
-    }
+    kick_psi(fluid, rates, half, h);
     (&mut fluid.v[..], &mut fluid.rho[..], &mut fluid.p[..])
         .into_par_iter()
         .zip((&half.v[..], &half.rho[..]))
@@ -149,11 +164,7 @@ pub fn kick_with_state<const D: usize>(
             *v = *hv + r.acc * h;
             *rho = *hrho + r.drho * h;
             *p = eos.pressure(*rho);
-            Maxima {
-                speed2: v.norm2(),
-                acc2: r.acc.norm2(),
-                c_psi: c_psi(*p, *rho),
-            }
+            Maxima::of(v, r, *p, *rho, &c_psi)
         })
         .reduce(Maxima::default, Maxima::max)
 }
@@ -168,11 +179,7 @@ pub fn maxima<const D: usize>(
         .into_par_iter()
         .zip(rates)
         .with_min_len(1024)
-        .map(|((v, &p, &rho), r)| Maxima {
-            speed2: v.norm2(),
-            acc2: r.acc.norm2(),
-            c_psi: c_psi(p, rho),
-        })
+        .map(|((v, &p, &rho), r)| Maxima::of(v, r, p, rho, &c_psi))
         .reduce(Maxima::default, Maxima::max)
 }
 
