@@ -1041,11 +1041,10 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
     ) -> Result<(), OutputError> {
         let (meta, scalars, st) = self.checkpoint(out, state, file);
         let path = out.path().join(CHECKPOINT);
-        crate::io::checkpoint::write(&path, &crate::io::checkpoint::encode(&meta, &scalars, &st))
-            .map_err(|e| OutputError {
-                path: path.display().to_string(),
-                source: e,
-            })
+        crate::io::checkpoint::write(&path, &meta, &scalars, &st).map_err(|e| OutputError {
+            path: path.display().to_string(),
+            source: e,
+        })
     }
 
     /// The complete state of the run (see [`crate::io::checkpoint`]).
@@ -1054,7 +1053,7 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
         out: &OutputDir,
         state: &RunState,
         file: &str,
-    ) -> (ckpt::Meta, ckpt::Scalars, ckpt::State<D>) {
+    ) -> (ckpt::Meta, ckpt::Scalars, ckpt::StateRef<'_, D>) {
         let t = self.timings();
         let mut v = vec![
             self.time,
@@ -1096,19 +1095,16 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
             lists: self.list_grid,
         };
         let b = &self.boundary;
-        let st = ckpt::State {
-            fluid: self.fluid.clone(),
-            rates: self.rates.clone(),
-            bx: b.x.clone(),
-            bnormal: b.normal.clone(),
-            bv: b.v.clone(),
-            ba: b.a.clone(),
-            lists: self.list_grid.then(|| {
-                (
-                    self.list.built_at().to_vec(),
-                    self.list.walls_built_at().to_vec(),
-                )
-            }),
+        let st = ckpt::StateRef {
+            fluid: &self.fluid,
+            rates: &self.rates,
+            bx: &b.x,
+            bnormal: &b.normal,
+            bv: &b.v,
+            ba: &b.a,
+            lists: self
+                .list_grid
+                .then(|| (self.list.built_at(), self.list.walls_built_at())),
         };
         (meta, ckpt::Scalars { values: v }, st)
     }

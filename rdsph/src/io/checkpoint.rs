@@ -14,13 +14,15 @@
 //! ```
 //!
 //! Every floating-point number is stored as its bits, so a restored state is the saved one
-//! exactly. The file is written to a temporary name and renamed into place, and the hash
+//! exactly. The file is streamed to a temporary name as it is encoded, from the running
+//! simulation's own arrays (writing one costs no memory), and renamed into place; the hash
 //! catches a file cut short or corrupted: a checkpoint is either complete or rejected.
 
 use crate::math::{Real, Vector};
 use crate::particles::Fluid;
 use crate::scheme::Rate;
 use serde::{Deserialize, Serialize};
+use std::io::Write;
 use std::path::Path;
 
 const MAGIC: &[u8; 8] = b"RDSPHCK1";
@@ -88,8 +90,45 @@ pub struct State<const D: usize> {
     pub lists: Option<(Vec<Vector<D>>, Vec<Vector<D>>)>,
 }
 
-fn fnv1a(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+/// The particle arrays of a checkpoint as it is written: borrowed from the running
+/// simulation, so that writing one copies no array.
+#[derive(Clone, Copy, Debug)]
+pub struct StateRef<'a, const D: usize> {
+    /// Fluid particles.
+    pub fluid: &'a Fluid<D>,
+    /// Rates of the last evaluation.
+    pub rates: &'a [Rate<D>],
+    /// Boundary positions (m).
+    pub bx: &'a [Vector<D>],
+    /// Boundary normals.
+    pub bnormal: &'a [Vector<D>],
+    /// Boundary velocities (m/s).
+    pub bv: &'a [Vector<D>],
+    /// Boundary accelerations (m/s^2).
+    pub ba: &'a [Vector<D>],
+    /// Fluid and boundary positions the neighbour lists were built from.
+    pub lists: Option<(&'a [Vector<D>], &'a [Vector<D>])>,
+}
+
+impl<const D: usize> State<D> {
+    /// The state as [`encode`] reads it.
+    pub fn view(&self) -> StateRef<'_, D> {
+        StateRef {
+            fluid: &self.fluid,
+            rates: &self.rates,
+            bx: &self.bx,
+            bnormal: &self.bnormal,
+            bv: &self.bv,
+            ba: &self.ba,
+            lists: self.lists.as_ref().map(|(x, bx)| (&x[..], &bx[..])),
+        }
+    }
+}
+
+const FNV_OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
+
+/// FNV-1a of `bytes`, continued from the hash `h` of the bytes before them.
+fn fnv1a_from(mut h: u64, bytes: &[u8]) -> u64 {
     for &b in bytes {
         h ^= b as u64;
         h = h.wrapping_mul(0x0100_0000_01b3);
@@ -97,57 +136,83 @@ fn fnv1a(bytes: &[u8]) -> u64 {
     h
 }
 
-struct Out(Vec<u8>);
-impl Out {
-    fn f64s(&mut self, v: impl IntoIterator<Item = Real>) {
-        for x in v {
-            self.0.extend_from_slice(&x.to_bits().to_le_bytes());
-        }
+fn fnv1a(bytes: &[u8]) -> u64 {
+    fnv1a_from(FNV_OFFSET, bytes)
+}
+
+/// A writer that hashes what goes through it.
+struct Out<W: Write> {
+    w: W,
+    hash: u64,
+}
+
+impl<W: Write> Out<W> {
+    fn bytes(&mut self, b: &[u8]) -> std::io::Result<()> {
+        self.hash = fnv1a_from(self.hash, b);
+        self.w.write_all(b)
     }
-    fn vecs<const D: usize>(&mut self, v: &[Vector<D>]) {
-        self.f64s(v.iter().flat_map(|x| x.0));
+    fn f64s(&mut self, v: impl IntoIterator<Item = Real>) -> std::io::Result<()> {
+        v.into_iter()
+            .try_for_each(|x| self.bytes(&x.to_bits().to_le_bytes()))
+    }
+    fn vecs<const D: usize>(&mut self, v: &[Vector<D>]) -> std::io::Result<()> {
+        self.f64s(v.iter().flat_map(|x| x.0))
     }
 }
 
-/// Encodes a checkpoint.
-pub fn encode<const D: usize>(meta: &Meta, scalars: &Scalars, s: &State<D>) -> Vec<u8> {
-    let json = serde_json::to_vec(meta).expect("metadata always serialises");
-    let mut o = Out(Vec::with_capacity(
-        64 + json.len() + 8 * (scalars.values.len() + s.fluid.len() * (4 * D + 6)),
-    ));
-    o.0.extend_from_slice(MAGIC);
-    o.0.extend_from_slice(&(json.len() as u64).to_le_bytes());
-    o.0.extend_from_slice(&json);
-    o.0.extend_from_slice(&(scalars.values.len() as u64).to_le_bytes());
-    o.f64s(scalars.values.iter().copied());
-    let f = &s.fluid;
-    o.vecs(&f.x);
-    o.vecs(&f.v);
-    for a in [&f.rho, &f.p, &f.mass, &f.psi] {
-        o.f64s(a.iter().copied());
-    }
-    for id in &f.id {
-        o.0.extend_from_slice(&id.to_le_bytes());
-    }
-    o.f64s(s.rates.iter().flat_map(|r| r.acc.0));
-    o.f64s(s.rates.iter().map(|r| r.drho));
-    o.f64s(s.rates.iter().map(|r| r.dpsi));
-    for a in [&s.bx, &s.bnormal, &s.bv, &s.ba] {
-        o.vecs(a);
-    }
+/// Writes a checkpoint to `w` as it encodes it (no copy of the state in memory: a
+/// checkpoint of a run is written at the run's own memory).
+pub fn encode_to<const D: usize>(
+    w: impl Write,
+    meta: &Meta,
+    scalars: &Scalars,
+    s: &StateRef<'_, D>,
+) -> std::io::Result<()> {
     assert_eq!(
         meta.lists,
         s.lists.is_some(),
         "Meta::lists says whether they follow"
     );
-    if let Some((x, bx)) = &s.lists {
-        assert_eq!((x.len(), bx.len()), (meta.n_fluid, meta.n_boundary));
-        o.vecs(x);
-        o.vecs(bx);
+    let json = serde_json::to_vec(meta).expect("metadata always serialises");
+    let mut o = Out {
+        w,
+        hash: FNV_OFFSET,
+    };
+    o.bytes(MAGIC)?;
+    o.bytes(&(json.len() as u64).to_le_bytes())?;
+    o.bytes(&json)?;
+    o.bytes(&(scalars.values.len() as u64).to_le_bytes())?;
+    o.f64s(scalars.values.iter().copied())?;
+    let f = s.fluid;
+    o.vecs(&f.x)?;
+    o.vecs(&f.v)?;
+    for a in [&f.rho, &f.p, &f.mass, &f.psi] {
+        o.f64s(a.iter().copied())?;
     }
-    let h = fnv1a(&o.0);
-    o.0.extend_from_slice(&h.to_le_bytes());
-    o.0
+    for id in &f.id {
+        o.bytes(&id.to_le_bytes())?;
+    }
+    o.f64s(s.rates.iter().flat_map(|r| r.acc.0))?;
+    o.f64s(s.rates.iter().map(|r| r.drho))?;
+    o.f64s(s.rates.iter().map(|r| r.dpsi))?;
+    for a in [s.bx, s.bnormal, s.bv, s.ba] {
+        o.vecs(a)?;
+    }
+    if let Some((x, bx)) = s.lists {
+        assert_eq!((x.len(), bx.len()), (meta.n_fluid, meta.n_boundary));
+        o.vecs(x)?;
+        o.vecs(bx)?;
+    }
+    let h = o.hash;
+    o.w.write_all(&h.to_le_bytes())?;
+    o.w.flush()
+}
+
+/// Encodes a checkpoint in memory ([`encode_to`] into a buffer).
+pub fn encode<const D: usize>(meta: &Meta, scalars: &Scalars, s: &StateRef<'_, D>) -> Vec<u8> {
+    let mut bytes = Vec::new();
+    encode_to(&mut bytes, meta, scalars, s).expect("writing to memory does not fail");
+    bytes
 }
 
 struct In<'a> {
@@ -262,9 +327,14 @@ pub fn read(path: &Path) -> Result<Vec<u8>, String> {
     std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))
 }
 
-/// Writes `bytes` to `path` atomically (temporary file, then rename).
-pub fn write(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    super::vtk::write_atomic(path, bytes)
+/// Writes a checkpoint to `path` atomically (temporary file, then rename), streamed.
+pub fn write<const D: usize>(
+    path: &Path,
+    meta: &Meta,
+    scalars: &Scalars,
+    s: &StateRef<'_, D>,
+) -> std::io::Result<()> {
+    super::vtk::write_atomic_with(path, |w| encode_to(w, meta, scalars, s))
 }
 
 #[cfg(test)]
@@ -331,7 +401,7 @@ mod tests {
     #[test]
     fn round_trip_is_bitwise() {
         let (m, sc, s) = sample();
-        let bytes = encode(&m, &sc, &s);
+        let bytes = encode(&m, &sc, &s.view());
         let (m2, sc2, s2) = decode::<2>(&bytes).unwrap();
         assert_eq!(m, m2);
         let bits = |v: &[Real]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
@@ -343,7 +413,7 @@ mod tests {
         assert_eq!(s.ba, s2.ba);
         assert_eq!(s.lists, s2.lists);
         // the same state encodes to the same bytes
-        assert_eq!(bytes, encode(&m2, &sc2, &s2));
+        assert_eq!(bytes, encode(&m2, &sc2, &s2.view()));
     }
 
     /// A checkpoint without the lists' positions (version 1, before Verlet lists) reads
@@ -354,7 +424,7 @@ mod tests {
         m.version = 1;
         m.lists = false;
         s.lists = None;
-        let (m2, _, s2) = decode::<2>(&encode(&m, &sc, &s)).unwrap();
+        let (m2, _, s2) = decode::<2>(&encode(&m, &sc, &s.view())).unwrap();
         assert_eq!(m, m2);
         assert!(s2.lists.is_none());
         assert_eq!(s.fluid.x, s2.fluid.x);
@@ -363,7 +433,7 @@ mod tests {
     #[test]
     fn truncated_or_corrupted_files_are_rejected() {
         let (m, sc, s) = sample();
-        let bytes = encode(&m, &sc, &s);
+        let bytes = encode(&m, &sc, &s.view());
         for cut in [0, 7, 8, 20, bytes.len() / 2, bytes.len() - 1] {
             assert!(decode::<2>(&bytes[..cut]).is_err(), "cut at {cut}");
         }

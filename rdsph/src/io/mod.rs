@@ -359,7 +359,7 @@ impl OutputDir {
     pub fn snapshot(&mut self, t: f64, s: &vtk::Snapshot) -> Result<(), OutputError> {
         let name = format!("particles_{:06}.vtu", self.pvd.len());
         let path = self.dir.join(&name);
-        vtk::write_atomic(&path, &vtk::encode_vtu(s)).map_err(err(&path))?;
+        vtk::write_atomic_with(&path, |w| vtk::write_vtu(w, s)).map_err(err(&path))?;
         self.pvd.push((t, name));
         let pvd = self.dir.join("particles.pvd");
         vtk::write_atomic(&pvd, vtk::encode_pvd(&self.pvd).as_bytes()).map_err(err(&pvd))

@@ -39,13 +39,6 @@ impl Values {
             _ => 1,
         }
     }
-    fn bytes(&self) -> Vec<u8> {
-        match self {
-            Values::F32 { data, .. } => data.iter().flat_map(|v| v.to_le_bytes()).collect(),
-            Values::U8(d) => d.clone(),
-            Values::I32(d) => d.iter().flat_map(|v| v.to_le_bytes()).collect(),
-        }
-    }
     /// The value of component `c` at point `k`, as `f64`.
     pub fn get(&self, k: usize, c: usize) -> f64 {
         match self {
@@ -80,18 +73,71 @@ impl Snapshot {
     }
 }
 
-/// Serialises a snapshot as a `.vtu` file.
-pub fn encode_vtu(s: &Snapshot) -> Vec<u8> {
+/// One appended block of a `.vtu` file: its bytes are written straight from the arrays.
+enum Block<'a> {
+    /// A point-data array.
+    Field(&'a Values),
+    /// Little-endian `f32`s.
+    F32(&'a [f32]),
+    /// `from, from + 1, ..., from + n - 1` as `Int32` (the cells' connectivity and
+    /// offsets).
+    Count { from: i32, n: usize },
+    /// `n` bytes of `byte` (the cell types).
+    Repeat { byte: u8, n: usize },
+}
+
+impl Block<'_> {
+    fn len(&self) -> usize {
+        match self {
+            Block::Field(Values::F32 { data, .. }) => 4 * data.len(),
+            Block::F32(data) => 4 * data.len(),
+            Block::Field(Values::U8(d)) => d.len(),
+            Block::Field(Values::I32(d)) => 4 * d.len(),
+            Block::Count { n, .. } => 4 * n,
+            Block::Repeat { n, .. } => *n,
+        }
+    }
+
+    fn write_to(&self, w: &mut impl io::Write) -> io::Result<()> {
+        w.write_all(&(self.len() as u64).to_le_bytes())?;
+        match self {
+            Block::Field(Values::F32 { data, .. }) => write_f32s(w, data),
+            Block::F32(data) => write_f32s(w, data),
+            Block::Field(Values::U8(d)) => w.write_all(d),
+            Block::Field(Values::I32(d)) => {
+                d.iter().try_for_each(|v| w.write_all(&v.to_le_bytes()))
+            }
+            Block::Count { from, n } => {
+                (0..*n as i32).try_for_each(|k| w.write_all(&(from + k).to_le_bytes()))
+            }
+            Block::Repeat { byte, n } => (0..*n).try_for_each(|_| w.write_all(&[*byte])),
+        }
+    }
+}
+
+fn write_f32s(w: &mut impl io::Write, data: &[f32]) -> io::Result<()> {
+    data.iter().try_for_each(|v| w.write_all(&v.to_le_bytes()))
+}
+
+/// Writes a snapshot as a `.vtu` file to `w`, the arrays straight from `s` (no copy of
+/// the snapshot in memory).
+pub fn write_vtu(w: &mut impl io::Write, s: &Snapshot) -> io::Result<()> {
     let n = s.len();
-    let mut blocks: Vec<Vec<u8>> = Vec::new();
+    // the appended blocks in file order: point data, points, cells
+    let mut blocks: Vec<Block> = s.fields.iter().map(|(_, v)| Block::Field(v)).collect();
+    blocks.push(Block::F32(&s.points));
+    blocks.push(Block::Count { from: 0, n }); // connectivity
+    blocks.push(Block::Count { from: 1, n }); // offsets
+    blocks.push(Block::Repeat { byte: 1, n }); // types: VTK_VERTEX
+    let offsets: Vec<usize> = blocks
+        .iter()
+        .scan(0, |off, b| {
+            let at = *off;
+            *off += 8 + b.len();
+            Some(at)
+        })
+        .collect();
     let mut xml = String::new();
-    let mut offset = 0usize;
-    let mut push = |bytes: Vec<u8>, blocks: &mut Vec<Vec<u8>>| {
-        let off = offset;
-        offset += 8 + bytes.len();
-        blocks.push(bytes);
-        off
-    };
     xml.push_str("<?xml version=\"1.0\"?>\n");
     xml.push_str("<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n");
     xml.push_str("  <UnstructuredGrid>\n");
@@ -100,8 +146,7 @@ pub fn encode_vtu(s: &Snapshot) -> Vec<u8> {
         "    <Piece NumberOfPoints=\"{n}\" NumberOfCells=\"{n}\">"
     );
     xml.push_str("      <PointData>\n");
-    for (name, v) in &s.fields {
-        let off = push(v.bytes(), &mut blocks);
+    for ((name, v), off) in s.fields.iter().zip(&offsets) {
         let _ = writeln!(
             xml,
             "        <DataArray type=\"{}\" Name=\"{}\" NumberOfComponents=\"{}\" format=\"appended\" offset=\"{}\"/>",
@@ -111,32 +156,37 @@ pub fn encode_vtu(s: &Snapshot) -> Vec<u8> {
             off
         );
     }
+    let k = s.fields.len();
     xml.push_str("      </PointData>\n      <Points>\n");
-    let off = push(
-        s.points.iter().flat_map(|v| v.to_le_bytes()).collect(),
-        &mut blocks,
-    );
-    let _ = writeln!(xml, "        <DataArray type=\"Float32\" Name=\"Points\" NumberOfComponents=\"3\" format=\"appended\" offset=\"{off}\"/>");
+    let _ = writeln!(xml, "        <DataArray type=\"Float32\" Name=\"Points\" NumberOfComponents=\"3\" format=\"appended\" offset=\"{}\"/>", offsets[k]);
     xml.push_str("      </Points>\n      <Cells>\n");
-    let conn: Vec<u8> = (0..n as i32).flat_map(|k| k.to_le_bytes()).collect();
-    let offs: Vec<u8> = (1..=n as i32).flat_map(|k| k.to_le_bytes()).collect();
-    let types = vec![1u8; n]; // VTK_VERTEX
-    for (name, ty, bytes) in [
-        ("connectivity", "Int32", conn),
-        ("offsets", "Int32", offs),
-        ("types", "UInt8", types),
-    ] {
-        let off = push(bytes, &mut blocks);
-        let _ = writeln!(xml, "        <DataArray type=\"{ty}\" Name=\"{name}\" format=\"appended\" offset=\"{off}\"/>");
+    for (c, (name, ty)) in [
+        ("connectivity", "Int32"),
+        ("offsets", "Int32"),
+        ("types", "UInt8"),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let _ = writeln!(
+            xml,
+            "        <DataArray type=\"{ty}\" Name=\"{name}\" format=\"appended\" offset=\"{}\"/>",
+            offsets[k + 1 + c]
+        );
     }
     xml.push_str("      </Cells>\n    </Piece>\n  </UnstructuredGrid>\n");
     xml.push_str("  <AppendedData encoding=\"raw\">\n_");
-    let mut out = xml.into_bytes();
-    for b in blocks {
-        out.extend_from_slice(&(b.len() as u64).to_le_bytes());
-        out.extend_from_slice(&b);
+    w.write_all(xml.as_bytes())?;
+    for b in &blocks {
+        b.write_to(w)?;
     }
-    out.extend_from_slice(b"\n  </AppendedData>\n</VTKFile>\n");
+    w.write_all(b"\n  </AppendedData>\n</VTKFile>\n")
+}
+
+/// Serialises a snapshot as a `.vtu` file in memory ([`write_vtu`] into a buffer).
+pub fn encode_vtu(s: &Snapshot) -> Vec<u8> {
+    let mut out = Vec::new();
+    write_vtu(&mut out, s).expect("writing to memory does not fail");
     out
 }
 
@@ -255,16 +305,52 @@ pub fn decode_pvd(text: &str) -> Result<Vec<(f64, String)>, String> {
 /// Writes `bytes` to `path` through a temporary file and a rename, so that a reader (or an
 /// interrupted run) never sees a half-written file.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
+    write_atomic_with(path, |w| io::Write::write_all(w, bytes))
+}
+
+/// [`write_atomic`] for a file that `write` streams into (buffered), so that it need not
+/// be held in memory whole.
+pub fn write_atomic_with(
+    path: &Path,
+    write: impl FnOnce(&mut io::BufWriter<std::fs::File>) -> io::Result<()>,
+) -> io::Result<()> {
     let mut tmp = path.as_os_str().to_owned();
     tmp.push(".tmp");
     let tmp = std::path::PathBuf::from(tmp);
-    std::fs::write(&tmp, bytes)?;
+    let mut w = io::BufWriter::with_capacity(1 << 16, std::fs::File::create(&tmp)?);
+    let written = write(&mut w).and_then(|()| io::Write::flush(&mut w));
+    drop(w);
+    if let Err(e) = written {
+        // the file at `path`, if any, is untouched; the partial one is not left behind
+        let _ = std::fs::remove_file(&tmp);
+        return Err(e);
+    }
     std::fs::rename(&tmp, path)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A write that fails leaves the previous file as it was and no temporary file.
+    #[test]
+    fn failed_atomic_write_keeps_the_previous_file() {
+        let dir = std::env::temp_dir().join(format!("rdsph_atomic_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("f.bin");
+        write_atomic(&path, b"old").unwrap();
+        let e = write_atomic_with(&path, |w| {
+            io::Write::write_all(w, b"partial")?;
+            Err(io::Error::other("disk full"))
+        })
+        .unwrap_err();
+        assert_eq!(e.to_string(), "disk full");
+        assert_eq!(std::fs::read(&path).unwrap(), b"old");
+        assert!(!dir.join("f.bin.tmp").exists());
+        write_atomic_with(&path, |w| io::Write::write_all(w, b"new")).unwrap();
+        assert_eq!(std::fs::read(&path).unwrap(), b"new");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 
     #[test]
     fn vtu_round_trip() {
