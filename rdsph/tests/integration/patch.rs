@@ -14,7 +14,9 @@
 //! - the solution stays mirror-symmetric about `x = 0` and `y = 0` to round-off (checked
 //!   at `t = 0.1 s`, after the impact).
 //!
-//! `L/dx = 50` runs in CI; `L/dx = 100, 200` are in the long suite
+//! `L/dx = 50` runs in CI, in double and in mixed precision (every scheme's pair terms in
+//! `f32`, with the mirror bound of [`Precision::mirror_bound`]); `L/dx = 100, 200` are in
+//! the long suite
 //! (`cargo test --release -- --ignored`), which also requires the window means of
 //! R-div(u) and of the Riemann scheme without cleaning to agree within 10 % (the cleaning
 //! must not touch the incompressible part of the pressure), and R-div(u) and classical SPH
@@ -42,10 +44,48 @@ struct PatchRun {
     mirror_error: Real,
 }
 
-fn run(scheme: &str, resolution: u32, check_mirror: bool) -> PatchRun {
+/// The arithmetic of the pair terms: the case keys that select it, and the mirror-symmetry
+/// bound on positions it can keep, in units of `dx`.
+#[derive(Clone, Copy, PartialEq)]
+enum Precision {
+    Double,
+    Mixed,
+}
+
+impl Precision {
+    fn keys(self) -> &'static [&'static str] {
+        match self {
+            Precision::Double => &[],
+            Precision::Mixed => &[
+                "scheme.classical.precision=mixed",
+                "scheme.riemann.precision=mixed",
+            ],
+        }
+    }
+
+    /// In `f64` the mirrored runs differ only by the summation order (neighbours are not
+    /// visited in mirrored order): 2e-15 m at `L/dx = 50`, far below `1e-9 dx`. In mixed
+    /// precision those `1e-14`-relative differences decide, now and then, on which side of
+    /// an `f32` rounding boundary a value falls, and the two sides' terms then differ by
+    /// one `f32` ulp (relative `6e-8`): the velocity difference jumps from 3e-14 to 4e-8
+    /// m/s between steps 20 and 30 of the R-div(u) run and its positions differ by 8e-8 dx
+    /// at `t = 0.1 s`. The bound is `16 eps_f32 dx = 1e-6 dx` (`eps_f32 = 6e-8`); a term
+    /// that broke the symmetry (a sign, a one-sided stencil) would give differences of
+    /// order `dx` times the velocity, far above it.
+    fn mirror_bound(self) -> Real {
+        match self {
+            Precision::Double => 1e-9,
+            Precision::Mixed => 1e-6,
+        }
+    }
+}
+
+fn run(scheme: &str, resolution: u32, precision: Precision, check_mirror: bool) -> PatchRun {
     let res = format!("resolution={resolution}");
     let kind = format!("scheme.kind={scheme}");
-    let case = common::case("patch.toml", &[&res, &kind]);
+    let mut set = vec![res.as_str(), kind.as_str()];
+    set.extend_from_slice(precision.keys());
+    let case = common::case("patch.toml", &set);
     let mut sim = Simulation::<2, WendlandC2<2>>::new(&case, "patch.toml").unwrap();
     let scale = case.rho0 * case.u_ref * case.u_ref;
     // mirror partners by initial position
@@ -135,10 +175,10 @@ enum Means {
     AllAgree,
 }
 
-fn check(resolution: u32, means: Means) {
-    let r = run("rdivu", resolution, true);
-    let n = run("riemann", resolution, false);
-    let c = run("classical", resolution, false);
+fn check(resolution: u32, means: Means, precision: Precision) {
+    let r = run("rdivu", resolution, precision, true);
+    let n = run("riemann", resolution, precision, false);
+    let c = run("classical", resolution, precision, false);
     let hammer = 20.0; // c0/U
     for (name, x) in [("rdivu", &r), ("riemann", &n), ("classical", &c)] {
         assert!(
@@ -174,7 +214,7 @@ fn check(resolution: u32, means: Means) {
     // mirror symmetry: positions agree to round-off
     let dx = 2.0 / resolution as Real;
     assert!(
-        r.mirror_error < 1e-9 * dx,
+        r.mirror_error < precision.mirror_bound() * dx,
         "mirror error {}",
         r.mirror_error
     );
@@ -200,7 +240,14 @@ fn check(resolution: u32, means: Means) {
 
 #[test]
 fn patch_test_l50() {
-    check(50, Means::Skip);
+    check(50, Means::Skip, Precision::Double);
+}
+
+/// The same test with every scheme's pair terms in mixed precision
+/// (`scheme.*.precision = "mixed"`).
+#[test]
+fn patch_test_l50_mixed() {
+    check(50, Means::Skip, Precision::Mixed);
 }
 
 #[test]
@@ -209,12 +256,12 @@ fn patch_test_l100() {
     let _one_at_a_time = common::long_test();
     // classical SPH's own acoustic oscillation (RMS 0.5 rho0 U^2) still moves its window
     // mean at this resolution (15 % below R-div(u)): reported, not asserted
-    check(100, Means::RiemannFamily);
+    check(100, Means::RiemannFamily, Precision::Double);
 }
 
 #[test]
 #[ignore = "long: run with cargo test --release -- --ignored"]
 fn patch_test_l200() {
     let _one_at_a_time = common::long_test();
-    check(200, Means::AllAgree);
+    check(200, Means::AllAgree, Precision::Double);
 }
