@@ -151,7 +151,7 @@ fn dambreak_workloads(quick: bool) -> Vec<Workload> {
         (DAMBREAK_END, None)
     };
     let file = "cases/bench_dambreak.toml";
-    // (name, scheme, what else is set): the classical scheme also in mixed precision
+    // (name, scheme, what else is set): each scheme also in mixed precision
     [
         ("classical", "classical", None),
         (
@@ -160,6 +160,11 @@ fn dambreak_workloads(quick: bool) -> Vec<Workload> {
             Some("scheme.classical.precision=mixed"),
         ),
         ("rdivu", "rdivu", None),
+        (
+            "rdivu_mixed",
+            "rdivu",
+            Some("scheme.riemann.precision=mixed"),
+        ),
     ]
     .iter()
     .map(|&(name, scheme, extra)| {
@@ -769,7 +774,7 @@ mod tests {
 
     #[test]
     fn sweep_spacing_gives_the_nominal_size() {
-        let w = &workloads(false)[4];
+        let w = &workloads(false)[5];
         assert_eq!(w.name, "sweep_1e4");
         let dx = w.case().unwrap().dx();
         let n = 2.0 / (dx * dx);
@@ -790,5 +795,7 @@ mod tests {
         assert_eq!(w[1].name, "dambreak_classical_mixed");
         assert_eq!(sweeps_per_step(&w[1].case().unwrap()), 1);
         assert_eq!(sweeps_per_step(&w[2].case().unwrap()), 2);
+        assert_eq!(w[3].name, "dambreak_rdivu_mixed");
+        assert_eq!(sweeps_per_step(&w[3].case().unwrap()), 2);
     }
 }

@@ -44,8 +44,9 @@ enum Command {
     /// bench.json.
     #[command(
         long_about = "Time fixed workloads, built in so that the command works from \
-any folder: dambreak_classical, dambreak_classical_mixed (the same in mixed precision) and \
-dambreak_rdivu (cases/bench_dambreak.toml, 80,000 particles, to t = 0.02 s), patch_rdivu (cases/patch.toml at resolution 200, 200 steps), \
+any folder: dambreak_classical and dambreak_rdivu (cases/bench_dambreak.toml, 80,000 \
+particles, to t = 0.02 s) and each in mixed precision (dambreak_classical_mixed, \
+dambreak_rdivu_mixed), patch_rdivu (cases/patch.toml at resolution 200, 200 steps), \
 sweep_1e4 ... sweep_1e6 (the 2-D dam break at 1e4 to 1e6 particles, 20 steps each; \
 sweep_4e6 with --full) and dambreak3d (cases/dambreak3d.toml at dx = 8 mm, 20 steps). \
 Each runs once per thread count, without output files. Prints a table (wall time, \

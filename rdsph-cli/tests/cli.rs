@@ -377,10 +377,11 @@ fn check_lays_the_particles() {
 }
 
 /// The workloads of `rdsph bench`, in the order they run (without `--full`).
-const BENCH_WORKLOADS: [&str; 10] = [
+const BENCH_WORKLOADS: [&str; 11] = [
     "dambreak_classical",
     "dambreak_classical_mixed",
     "dambreak_rdivu",
+    "dambreak_rdivu_mixed",
     "patch_rdivu",
     "sweep_1e4",
     "sweep_3e4",
@@ -480,7 +481,7 @@ fn bench_quick_prints_a_table_and_writes_every_workload() {
     for (w, name) in ws.iter().zip(BENCH_WORKLOADS) {
         assert_bench_workload(w, name, &stdout);
     }
-    assert_eq!(ws[9]["dimension"], 3);
+    assert_eq!(ws[10]["dimension"], 3);
 }
 
 #[test]
