@@ -10,7 +10,7 @@ use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use rdsph::kernel::{Kernel, WendlandC2};
 use rdsph::neighbours::{CellGrid, NeighbourList};
 use rdsph::pairloop::{gather, Neighbourhood};
-use rdsph::scheme::gradient::{GradientSweep, Gradients};
+use rdsph::scheme::gradient::{GradientSweep, Slopes};
 use rdsph::scheme::{classical, rdivu, Rate, Scheme};
 use rdsph::Simulation;
 use std::time::Duration;
@@ -152,12 +152,8 @@ fn gradient_sweep(c: &mut Criterion) {
     let sim = simulation("rdivu");
     let g = grids(&sim);
     let nb = neighbourhood(&sim, &g);
-    let sweep = GradientSweep {
-        fluid: &sim.fluid,
-        boundary: &sim.boundary,
-        phys: &sim.phys,
-    };
-    let mut out = vec![Gradients::default(); sim.fluid.len()];
+    let sweep = GradientSweep::new(&sim.fluid, &sim.boundary, &sim.phys);
+    let mut out = vec![Slopes::default(); sim.fluid.len()];
     c.bench_function("sweep/gradient", |b| {
         b.iter(|| gather(&nb, &sweep, black_box(&mut out)))
     });
@@ -184,12 +180,8 @@ fn rdivu_forces(c: &mut Criterion) {
     };
     let g = grids(&sim);
     let nb = neighbourhood(&sim, &g);
-    let sweep = GradientSweep {
-        fluid: &sim.fluid,
-        boundary: &sim.boundary,
-        phys: &sim.phys,
-    };
-    let mut gradients = vec![Gradients::default(); sim.fluid.len()];
+    let sweep = GradientSweep::new(&sim.fluid, &sim.boundary, &sim.phys);
+    let mut gradients = vec![Slopes::default(); sim.fluid.len()];
     gather(&nb, &sweep, &mut gradients);
     let forces = rdivu::Forces {
         fluid: &sim.fluid,

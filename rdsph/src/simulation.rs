@@ -708,11 +708,7 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
     /// [`crate::scheme::gradient::MIN_RCOND`]), where a one-sided sum of two or three
     /// neighbours measures nothing but their separation.
     pub fn div_u(&self) -> DivU {
-        let sweep = GradientSweep {
-            fluid: &self.fluid,
-            boundary: &self.boundary,
-            phys: &self.phys,
-        };
+        let sweep: GradientSweep<D> = GradientSweep::new(&self.fluid, &self.boundary, &self.phys);
         let g = gather_vec(&self.neighbourhood(), &sweep);
         DivU {
             value: g

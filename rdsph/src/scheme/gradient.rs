@@ -55,6 +55,21 @@ pub struct Slopes<const D: usize, T = Real> {
     pub u: [Vector<D, T>; D],
 }
 
+impl<const D: usize> Default for Slopes<D> {
+    fn default() -> Self {
+        Slopes {
+            p: Vector::zero(),
+            u: [Vector::zero(); D],
+        }
+    }
+}
+
+impl<const D: usize> From<Gradients<D>> for Slopes<D> {
+    fn from(g: Gradients<D>) -> Self {
+        Slopes::of(&g)
+    }
+}
+
 impl<const D: usize> Slopes<D> {
     /// The slopes of `g`.
     #[inline(always)]
@@ -69,12 +84,12 @@ impl<const D: usize> Slopes<D> {
 impl<const D: usize, T: Lane> Slopes<D, T> {
     /// The slopes of particles `js` (`W` the lane width), one per lane.
     #[inline(always)]
-    pub fn of_particles<const W: usize>(g: &[Gradients<D>], js: &[usize; W]) -> Self {
+    pub fn of_particles<const W: usize>(g: &[Slopes<D>], js: &[usize; W]) -> Self {
         debug_assert_eq!(W, T::WIDTH);
         Slopes {
             p: Vector(std::array::from_fn(|c| T::from_fn(|k| g[js[k]].p[c]))),
             u: std::array::from_fn(|a| {
-                Vector(std::array::from_fn(|c| T::from_fn(|k| g[js[k]].u.0[a][c])))
+                Vector(std::array::from_fn(|c| T::from_fn(|k| g[js[k]].u[a][c])))
             }),
         }
     }
@@ -95,14 +110,29 @@ pub fn correction_inverse<const D: usize>(m: &Matrix<D>) -> Option<Matrix<D>> {
     (rcond >= MIN_RCOND).then_some(inv)
 }
 
-/// The gradient sweep.
-pub struct GradientSweep<'a, const D: usize> {
+/// The gradient sweep. It writes a record `O` per particle: the whole [`Gradients`] (the
+/// default, for the `div u` diagnostics) or only the [`Slopes`] that MUSCL reads (the
+/// solver's sweep: 48 bytes per particle in 2-D instead of 64).
+pub struct GradientSweep<'a, const D: usize, O = Gradients<D>> {
     /// Fluid state.
     pub fluid: &'a Fluid<D>,
     /// Boundary particles.
     pub boundary: &'a Boundary<D>,
     /// Physical constants.
     pub phys: &'a Physics<D>,
+    record: std::marker::PhantomData<fn() -> O>,
+}
+
+impl<'a, const D: usize, O> GradientSweep<'a, D, O> {
+    /// The sweep over `fluid` with walls `boundary`.
+    pub fn new(fluid: &'a Fluid<D>, boundary: &'a Boundary<D>, phys: &'a Physics<D>) -> Self {
+        GradientSweep {
+            fluid,
+            boundary,
+            phys,
+            record: std::marker::PhantomData,
+        }
+    }
 }
 
 /// Accumulator: `M` (by rows), the raw pressure-gradient sum and the raw velocity-gradient
@@ -195,9 +225,9 @@ impl<const D: usize> GradAcc<D> {
     }
 }
 
-impl<const D: usize> Interaction<D> for GradientSweep<'_, D> {
+impl<const D: usize, O: From<Gradients<D>> + Send> Interaction<D> for GradientSweep<'_, D, O> {
     type Acc = GradAcc<D>;
-    type Out = Gradients<D>;
+    type Out = O;
     #[inline(always)]
     fn init(&self, i: usize) -> GradAcc<D> {
         let si = PairState::of_fluid(self.fluid, i);
@@ -236,10 +266,12 @@ impl<const D: usize> Interaction<D> for GradientSweep<'_, D> {
         let sw = mirror(&acc.si, &self.fluid.x[i], self.boundary, w, self.phys);
         acc.add_wall(&pair_sums(&acc.si, &sw, pair));
     }
-    fn finish(&self, _i: usize, acc: GradAcc<D>) -> Gradients<D> {
+    // kept out of line: inlined into the pair loop it made the whole sweep 13 % slower
+    #[inline(never)]
+    fn finish(&self, _i: usize, acc: GradAcc<D>) -> O {
         let (m, p, u) = acc.totals();
         let fill = (0..D).map(|a| m.0[a][a]).sum::<Real>() / D as Real;
-        match correction_inverse(&m) {
+        let g = match correction_inverse(&m) {
             // gradhat = M^-1 g for each scalar; for the velocity rows: (M^-1 g_a)^T = g_a^T M^-T
             Some(inv) => Gradients {
                 p: inv.mul_vec(&p),
@@ -253,7 +285,8 @@ impl<const D: usize> Interaction<D> for GradientSweep<'_, D> {
                 corrected: false,
                 fill,
             },
-        }
+        };
+        g.into()
     }
 }
 
@@ -267,11 +300,7 @@ mod tests {
         let (fluid, boundary) = block::<D>(n, 0.01, false);
         let setup = Setup::new(&fluid, &boundary);
         let phys = setup.phys(0.0);
-        let sweep = GradientSweep {
-            fluid: &fluid,
-            boundary: &boundary,
-            phys: &phys,
-        };
+        let sweep: GradientSweep<D> = GradientSweep::new(&fluid, &boundary, &phys);
         assert_lanes_match_by(&setup.neighbourhood(), &sweep, |g| {
             let mut b: Vec<u64> = g.p.0.iter().map(|x| x.to_bits()).collect();
             b.extend(g.u.0.iter().flatten().map(|x| x.to_bits()));

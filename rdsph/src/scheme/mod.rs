@@ -179,8 +179,9 @@ pub enum Scheme {
 /// Buffers a scheme reuses from one rate evaluation to the next (supplied by the caller).
 #[derive(Clone, Debug, Default)]
 pub struct Workspace<const D: usize> {
-    /// Corrected gradients of every fluid particle (Riemann schemes with MUSCL).
-    pub gradients: Vec<gradient::Gradients<D>>,
+    /// Corrected gradients of every fluid particle, the slopes MUSCL reads (Riemann
+    /// schemes with MUSCL).
+    pub gradients: Vec<gradient::Slopes<D>>,
     /// Wall-clock seconds spent in gradient sweeps so far.
     pub gradient_seconds: f64,
     /// Wall-clock seconds spent in force sweeps so far.
@@ -264,14 +265,10 @@ impl Scheme {
             }
             Scheme::Riemann(params) | Scheme::Rdivu(params, _) => {
                 if params.muscl {
-                    let sweep = gradient::GradientSweep {
-                        fluid,
-                        boundary,
-                        phys,
-                    };
+                    let sweep = gradient::GradientSweep::new(fluid, boundary, phys);
                     let t = std::time::Instant::now();
                     work.gradients
-                        .resize(fluid.len(), gradient::Gradients::default());
+                        .resize(fluid.len(), gradient::Slopes::default());
                     gather(nb, &sweep, &mut work.gradients);
                     work.gradient_seconds += t.elapsed().as_secs_f64();
                 }

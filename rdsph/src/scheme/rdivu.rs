@@ -23,7 +23,7 @@
 //! grad_i W_ij` is antisymmetric because `P*(i, j) = P*(j, i)`; the MUSCL states of the pair
 //! seen from `j` are exactly the swapped ones, so this holds bitwise.
 
-use super::gradient::{Gradients, Slopes};
+use super::gradient::Slopes;
 use super::muscl::{normal_velocity_gradient, reconstruct};
 use super::riemann::{intermediate_velocity_with, star_with, Beta, Side};
 use super::{viscous_acceleration, ForceSums, Physics, Rate};
@@ -221,7 +221,7 @@ pub struct Forces<'a, const D: usize> {
     /// Boundary particles.
     pub boundary: &'a Boundary<D>,
     /// Corrected gradients of every fluid particle, for MUSCL; `None` for first order.
-    pub gradients: Option<&'a [Gradients<D>]>,
+    pub gradients: Option<&'a [Slopes<D>]>,
     /// Riemann solver dissipation.
     pub beta: Beta,
     /// Divergence cleaning; `None` for the Riemann-only scheme.
@@ -326,7 +326,7 @@ impl<const D: usize> Interaction<D> for Forces<'_, D> {
     #[inline(always)]
     fn init(&self, i: usize) -> Sums<D> {
         let si = PairState::of_fluid(self.fluid, i);
-        let slopes = self.gradients.map(|g| Slopes::of(&g[i]));
+        let slopes = self.gradients.map(|g| g[i]);
         Sums {
             si,
             si_lanes: PairState::splat(&si),
@@ -347,15 +347,7 @@ impl<const D: usize> Interaction<D> for Forces<'_, D> {
         // states differ by the hydrostatic head rho0 g . (x_j - x_i)
         let (sides, dp_eq) = match self.gradients {
             Some(g) => (
-                muscl_sides(
-                    &si,
-                    &sj,
-                    &Slopes::of(&g[i]),
-                    &Slopes::of(&g[j]),
-                    &e,
-                    &x_ji,
-                    &self.phys.eos,
-                ),
+                muscl_sides(&si, &sj, &g[i], &g[j], &e, &x_ji, &self.phys.eos),
                 0.0,
             ),
             None => (
@@ -437,6 +429,7 @@ mod tests {
     use super::*;
     use crate::kernel::{Kernel, WendlandC2};
     use crate::math::Matrix;
+    use crate::scheme::gradient::Gradients;
     use crate::scheme::riemann::star;
 
     fn phys(viscosity: Real) -> Physics<2> {
@@ -599,11 +592,7 @@ mod tests {
             (false, false, Beta::Acoustic, 1e-3),
         ] {
             let phys = setup.phys(viscosity);
-            let sweep = GradientSweep {
-                fluid: &fluid,
-                boundary: &boundary,
-                phys: &phys,
-            };
+            let sweep = GradientSweep::new(&fluid, &boundary, &phys);
             let gradients = gather_vec(&setup.neighbourhood(), &sweep);
             let forces = Forces {
                 fluid: &fluid,
@@ -647,11 +636,7 @@ mod tests {
                     Precision::Double => setup.neighbourhood(),
                     Precision::Mixed => skin.neighbourhood(&fluid, &boundary),
                 };
-                let sweep = GradientSweep {
-                    fluid: &fluid,
-                    boundary: &boundary,
-                    phys: &phys,
-                };
+                let sweep = GradientSweep::new(&fluid, &boundary, &phys);
                 let gradients = gather_vec(&nb, &sweep);
                 let forces = Forces {
                     fluid: &fluid,
