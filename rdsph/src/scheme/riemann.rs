@@ -89,8 +89,9 @@ pub struct Params {
     /// or `"mixed"` (`f32` pair terms from `f64` separations, `f64` sums;
     /// [`crate::math::Lanes32`]). The gradient sweep and the wall pairs stay `f64` (the
     /// gradient sweep's pair is light: in `f32` it was no faster, 18.9 against 17.8 ms
-    /// per step on the benchmark dam break). Experimental: the colliding patches lose
-    /// their exact mirror symmetry at `f32` round-off (docs/cases.md).
+    /// per step on the benchmark dam break). Validated with the double bounds
+    /// (docs/validation.md); a symmetric case keeps its mirror symmetry only to `f32`
+    /// round-off (docs/cases.md).
     pub precision: crate::pairloop::Precision,
 }
 

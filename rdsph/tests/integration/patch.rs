@@ -69,9 +69,12 @@ impl Precision {
     /// an `f32` rounding boundary a value falls, and the two sides' terms then differ by
     /// one `f32` ulp (relative `6e-8`): the velocity difference jumps from 3e-14 to 4e-8
     /// m/s between steps 20 and 30 of the R-div(u) run and its positions differ by 8e-8 dx
-    /// at `t = 0.1 s`. The bound is `16 eps_f32 dx = 1e-6 dx` (`eps_f32 = 6e-8`); a term
-    /// that broke the symmetry (a sign, a one-sided stencil) would give differences of
-    /// order `dx` times the velocity, far above it.
+    /// at `t = 0.1 s`. The bound is `16 eps_f32 dx = 1e-6 dx` (`eps_f32 = 6e-8`), for the
+    /// `L/dx = 50` test; a term that broke the symmetry (a sign, a one-sided stencil) would
+    /// give differences of order `dx` times the velocity, far above it. Finer runs take
+    /// more steps to `t = 0.1 s` and their jets amplify more: in mixed precision `L/dx =
+    /// 100` reached 3.6e-7 dx and `L/dx = 200` 4.4e-5 dx (docs/validation.md), so the
+    /// long tests, which assert this bound, run in double only.
     fn mirror_bound(self) -> Real {
         match self {
             Precision::Double => 1e-9,
