@@ -75,10 +75,12 @@ impl Snapshot {
 
 /// One appended block of a `.vtu` file: its bytes are written straight from the arrays.
 enum Block<'a> {
-    /// A point-data array.
-    Field(&'a Values),
     /// Little-endian `f32`s.
     F32(&'a [f32]),
+    /// Little-endian `i32`s.
+    I32(&'a [i32]),
+    /// Bytes.
+    U8(&'a [u8]),
     /// `from, from + 1, ..., from + n - 1` as `Int32` (the cells' connectivity and
     /// offsets).
     Count { from: i32, n: usize },
@@ -86,13 +88,21 @@ enum Block<'a> {
     Repeat { byte: u8, n: usize },
 }
 
-impl Block<'_> {
+impl<'a> Block<'a> {
+    /// The block of a point-data array.
+    fn of(v: &'a Values) -> Self {
+        match v {
+            Values::F32 { data, .. } => Block::F32(data),
+            Values::I32(d) => Block::I32(d),
+            Values::U8(d) => Block::U8(d),
+        }
+    }
+
     fn len(&self) -> usize {
         match self {
-            Block::Field(Values::F32 { data, .. }) => 4 * data.len(),
-            Block::F32(data) => 4 * data.len(),
-            Block::Field(Values::U8(d)) => d.len(),
-            Block::Field(Values::I32(d)) => 4 * d.len(),
+            Block::F32(d) => 4 * d.len(),
+            Block::I32(d) => 4 * d.len(),
+            Block::U8(d) => d.len(),
             Block::Count { n, .. } => 4 * n,
             Block::Repeat { n, .. } => *n,
         }
@@ -101,22 +111,15 @@ impl Block<'_> {
     fn write_to(&self, w: &mut impl io::Write) -> io::Result<()> {
         w.write_all(&(self.len() as u64).to_le_bytes())?;
         match self {
-            Block::Field(Values::F32 { data, .. }) => write_f32s(w, data),
-            Block::F32(data) => write_f32s(w, data),
-            Block::Field(Values::U8(d)) => w.write_all(d),
-            Block::Field(Values::I32(d)) => {
-                d.iter().try_for_each(|v| w.write_all(&v.to_le_bytes()))
-            }
+            Block::F32(d) => d.iter().try_for_each(|v| w.write_all(&v.to_le_bytes())),
+            Block::I32(d) => d.iter().try_for_each(|v| w.write_all(&v.to_le_bytes())),
+            Block::U8(d) => w.write_all(d),
             Block::Count { from, n } => {
                 (0..*n as i32).try_for_each(|k| w.write_all(&(from + k).to_le_bytes()))
             }
-            Block::Repeat { byte, n } => (0..*n).try_for_each(|_| w.write_all(&[*byte])),
+            Block::Repeat { byte, n } => w.write_all(&vec![*byte; *n]),
         }
     }
-}
-
-fn write_f32s(w: &mut impl io::Write, data: &[f32]) -> io::Result<()> {
-    data.iter().try_for_each(|v| w.write_all(&v.to_le_bytes()))
 }
 
 /// Writes a snapshot as a `.vtu` file to `w`, the arrays straight from `s` (no copy of
@@ -124,7 +127,7 @@ fn write_f32s(w: &mut impl io::Write, data: &[f32]) -> io::Result<()> {
 pub fn write_vtu(w: &mut impl io::Write, s: &Snapshot) -> io::Result<()> {
     let n = s.len();
     // the appended blocks in file order: point data, points, cells
-    let mut blocks: Vec<Block> = s.fields.iter().map(|(_, v)| Block::Field(v)).collect();
+    let mut blocks: Vec<Block> = s.fields.iter().map(|(_, v)| Block::of(v)).collect();
     blocks.push(Block::F32(&s.points));
     blocks.push(Block::Count { from: 0, n }); // connectivity
     blocks.push(Block::Count { from: 1, n }); // offsets
