@@ -153,7 +153,7 @@ fn gradient_sweep(c: &mut Criterion) {
     let g = grids(&sim);
     let nb = neighbourhood(&sim, &g);
     let sweep = GradientSweep::new(&sim.fluid, &sim.boundary, &sim.phys);
-    let mut out = vec![Slopes::default(); sim.fluid.len()];
+    let mut out = vec![Slopes::<2>::default(); sim.fluid.len()];
     c.bench_function("sweep/gradient", |b| {
         b.iter(|| gather(&nb, &sweep, black_box(&mut out)))
     });
@@ -181,7 +181,7 @@ fn rdivu_forces(c: &mut Criterion) {
     let g = grids(&sim);
     let nb = neighbourhood(&sim, &g);
     let sweep = GradientSweep::new(&sim.fluid, &sim.boundary, &sim.phys);
-    let mut gradients = vec![Slopes::default(); sim.fluid.len()];
+    let mut gradients = vec![Slopes::<2>::default(); sim.fluid.len()];
     gather(&nb, &sweep, &mut gradients);
     let forces = rdivu::Forces {
         fluid: &sim.fluid,

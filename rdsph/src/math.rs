@@ -6,7 +6,7 @@
 use std::ops::{Add, AddAssign, Div, Index, IndexMut, Mul, Neg, Sub, SubAssign};
 
 mod mixed;
-pub use mixed::{Lane, Lanes32, LANES32};
+pub use mixed::{Lane, Lanes32, Stored, LANES32};
 
 /// Floating-point type of the solver state.
 pub type Real = f64;

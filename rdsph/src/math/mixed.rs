@@ -27,6 +27,8 @@ pub struct Lanes32(pub [f32; LANES32]);
 pub trait Lane: Scalar {
     /// Lanes from `f64` values, rounded to the lane type (`f(k)` for lane `k`).
     fn from_fn(f: impl FnMut(usize) -> Real) -> Self;
+    /// Lanes from `f32` values (`f(k)` for lane `k`), exact in either lane type.
+    fn from_fn32(f: impl FnMut(usize) -> f32) -> Self;
     /// Adds the terms `t` of a group of fluid neighbours `m0 .. m0 + n` (`m0` a multiple of
     /// the group width, lane `k` the term of neighbour `m0 + k`, the lanes from `n` on left
     /// out) to interleaved `f64` partial sums: neighbour `m` into lane `m % LANES`, as
@@ -38,6 +40,10 @@ impl Lane for Lanes {
     #[inline(always)]
     fn from_fn(f: impl FnMut(usize) -> Real) -> Self {
         Lanes::from_fn(f)
+    }
+    #[inline(always)]
+    fn from_fn32(mut f: impl FnMut(usize) -> f32) -> Self {
+        Lanes::from_fn(|k| f(k) as Real)
     }
     #[inline(always)]
     fn add_to<const N: usize>(t: [Self; N], n: usize, sums: &mut Partials<N>) {
@@ -54,6 +60,10 @@ impl Lane for Lanes32 {
         ops::from_halves(lo, hi)
     }
     #[inline(always)]
+    fn from_fn32(f: impl FnMut(usize) -> f32) -> Self {
+        Lanes32(std::array::from_fn(f))
+    }
+    #[inline(always)]
     fn add_to<const N: usize>(t: [Self; N], n: usize, sums: &mut Partials<N>) {
         // lanes 0..4 are neighbours m0 .. m0 + 4 (partial lanes 0..4), lanes 4..8 the next
         // four (the same partial lanes again): two f64 group additions, in that order
@@ -62,6 +72,49 @@ impl Lane for Lanes32 {
         if n > LANES {
             sums.add_lanes(halves.map(|h| h.1), n - LANES);
         }
+    }
+}
+
+/// The floating-point type a per-particle field that only the pair loops read is stored
+/// in: `f64`, or `f32` where every reader rounds it to `f32` anyway (the MUSCL slopes in
+/// mixed precision), which halves its memory and changes no result of those readers.
+pub trait Stored: Copy + Default + Send + Sync + 'static {
+    /// `x` rounded to this type.
+    fn from_real(x: Real) -> Self;
+    /// The value as `f64` (exact).
+    fn real(self) -> Real;
+    /// Lanes of stored values (`f(k)` for lane `k`): the values of [`Lane::from_fn`] of
+    /// the `f64` values, without the round trip through `f64` for `f32` lanes.
+    fn lanes<T: Lane>(f: impl FnMut(usize) -> Self) -> T;
+}
+
+impl Stored for Real {
+    #[inline(always)]
+    fn from_real(x: Real) -> Self {
+        x
+    }
+    #[inline(always)]
+    fn real(self) -> Real {
+        self
+    }
+    #[inline(always)]
+    fn lanes<T: Lane>(f: impl FnMut(usize) -> Self) -> T {
+        T::from_fn(f)
+    }
+}
+
+impl Stored for f32 {
+    #[inline(always)]
+    fn from_real(x: Real) -> Self {
+        x as f32
+    }
+    #[inline(always)]
+    fn real(self) -> Real {
+        self as Real
+    }
+    #[inline(always)]
+    fn lanes<T: Lane>(f: impl FnMut(usize) -> Self) -> T {
+        T::from_fn32(f)
     }
 }
 

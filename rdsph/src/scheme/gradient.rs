@@ -15,7 +15,7 @@
 
 use super::Physics;
 use crate::boundary::{mirror, PairState};
-use crate::math::{Lane, Lanes, Matrix, Partials, Real, Scalar, Vector, LANES};
+use crate::math::{Lane, Lanes, Matrix, Partials, Real, Scalar, Stored, Vector, LANES};
 use crate::pairloop::{Interaction, Pair};
 use crate::particles::{Boundary, Fluid};
 
@@ -46,7 +46,8 @@ impl<const D: usize> Gradients<D> {
 }
 
 /// The gradients the MUSCL reconstruction reads, `grad p` and the rows of `grad u`, of one
-/// particle (`T = Real`) or of several in lanes (`T = Lanes`).
+/// particle (`T = Real`, or `f32` as stored in mixed precision, see [`Stored`]) or of
+/// several in lanes (`T = Lanes`, `Lanes32`).
 #[derive(Clone, Copy, Debug)]
 pub struct Slopes<const D: usize, T = Real> {
     /// `grad p` (Pa/m).
@@ -55,18 +56,23 @@ pub struct Slopes<const D: usize, T = Real> {
     pub u: [Vector<D, T>; D],
 }
 
-impl<const D: usize> Default for Slopes<D> {
+impl<const D: usize, S: Stored> Default for Slopes<D, S> {
     fn default() -> Self {
         Slopes {
-            p: Vector::zero(),
-            u: [Vector::zero(); D],
+            p: Vector([S::default(); D]),
+            u: [Vector([S::default(); D]); D],
         }
     }
 }
 
-impl<const D: usize> From<Gradients<D>> for Slopes<D> {
+impl<const D: usize, S: Stored> From<Gradients<D>> for Slopes<D, S> {
+    /// The slopes of `g`, rounded to the stored type.
     fn from(g: Gradients<D>) -> Self {
-        Slopes::of(&g)
+        let s = Slopes::of(&g);
+        Slopes {
+            p: Vector(s.p.0.map(S::from_real)),
+            u: s.u.map(|row| Vector(row.0.map(S::from_real))),
+        }
     }
 }
 
@@ -81,21 +87,33 @@ impl<const D: usize> Slopes<D> {
     }
 }
 
-impl<const D: usize, T: Lane> Slopes<D, T> {
-    /// The slopes of particles `js` (`W` the lane width), one per lane.
+impl<const D: usize, S: Stored> Slopes<D, S> {
+    /// The stored slopes as `f64` (exact).
     #[inline(always)]
-    pub fn of_particles<const W: usize>(g: &[Slopes<D>], js: &[usize; W]) -> Self {
+    pub fn real(&self) -> Slopes<D> {
+        Slopes {
+            p: Vector(self.p.0.map(S::real)),
+            u: self.u.map(|row| Vector(row.0.map(S::real))),
+        }
+    }
+}
+
+impl<const D: usize, T: Lane> Slopes<D, T> {
+    /// The stored slopes of particles `js` (`W` the lane width), one per lane.
+    #[inline(always)]
+    pub fn of_particles<S: Stored, const W: usize>(g: &[Slopes<D, S>], js: &[usize; W]) -> Self {
         debug_assert_eq!(W, T::WIDTH);
         Slopes {
-            p: Vector(std::array::from_fn(|c| T::from_fn(|k| g[js[k]].p[c]))),
+            p: Vector(std::array::from_fn(|c| S::lanes(|k| g[js[k]].p[c]))),
             u: std::array::from_fn(|a| {
-                Vector(std::array::from_fn(|c| T::from_fn(|k| g[js[k]].u[a][c])))
+                Vector(std::array::from_fn(|c| S::lanes(|k| g[js[k]].u[a][c])))
             }),
         }
     }
-    /// The one particle's slopes `s` in every lane.
+    /// The one particle's stored slopes `s` in every lane.
     #[inline(always)]
-    pub fn splat(s: &Slopes<D>) -> Self {
+    pub fn splat<S: Stored>(s: &Slopes<D, S>) -> Self {
+        let s = s.real();
         Slopes {
             p: Vector::lift(&s.p),
             u: s.u.map(|row| Vector::lift(&row)),

@@ -14,8 +14,9 @@
 //!   SCHEME.md), run by [`crate::simulation::Simulation::step`] through the same driver.
 //!
 //! Sweep order of [`Scheme::rates`]: classical runs one force sweep; the Riemann schemes run
-//! the [`gradient::GradientSweep`] (when MUSCL is on) into [`Workspace::gradients`], then the
-//! [`rdivu::Forces`] sweep that reads them.
+//! the [`gradient::GradientSweep`] (when MUSCL is on) into [`Workspace::gradients`] (or
+//! [`Workspace::gradients32`] in mixed precision), then the [`rdivu::Forces`] sweep that
+//! reads them.
 
 pub mod classical;
 pub mod gradient;
@@ -27,8 +28,8 @@ pub mod shifting;
 use crate::boundary::PairState;
 use crate::eos::Tait;
 use crate::kernel::Kernel;
-use crate::math::{Lane, Partials, Real, Scalar, Vector};
-use crate::pairloop::{gather, wall_loads, Neighbourhood, Pair};
+use crate::math::{Lane, Partials, Real, Scalar, Stored, Vector};
+use crate::pairloop::{gather, wall_loads, Neighbourhood, Pair, Precision};
 use crate::particles::{Boundary, Fluid};
 use serde::{Deserialize, Serialize};
 
@@ -180,12 +181,41 @@ pub enum Scheme {
 #[derive(Clone, Debug, Default)]
 pub struct Workspace<const D: usize> {
     /// Corrected gradients of every fluid particle, the slopes MUSCL reads (Riemann
-    /// schemes with MUSCL).
+    /// schemes with MUSCL, double precision).
     pub gradients: Vec<gradient::Slopes<D>>,
+    /// The same slopes stored in `f32`, for the Riemann schemes in mixed precision: their
+    /// `f32` lanes round each slope to `f32` anyway, so this changes no result and halves
+    /// the record (24 bytes per particle in 2-D instead of 48). One of the two is filled.
+    pub gradients32: Vec<gradient::Slopes<D, f32>>,
     /// Wall-clock seconds spent in gradient sweeps so far.
     pub gradient_seconds: f64,
     /// Wall-clock seconds spent in force sweeps so far.
     pub force_seconds: f64,
+}
+
+/// The stored type of the MUSCL slopes with its [`Workspace`] buffer: `f64` in
+/// [`Workspace::gradients`], `f32` in [`Workspace::gradients32`].
+trait SlopeBuffer: Stored {
+    fn slopes<const D: usize>(work: &Workspace<D>) -> &[gradient::Slopes<D, Self>];
+    fn slopes_mut<const D: usize>(work: &mut Workspace<D>) -> &mut Vec<gradient::Slopes<D, Self>>;
+}
+
+impl SlopeBuffer for Real {
+    fn slopes<const D: usize>(work: &Workspace<D>) -> &[gradient::Slopes<D>] {
+        &work.gradients
+    }
+    fn slopes_mut<const D: usize>(work: &mut Workspace<D>) -> &mut Vec<gradient::Slopes<D>> {
+        &mut work.gradients
+    }
+}
+
+impl SlopeBuffer for f32 {
+    fn slopes<const D: usize>(work: &Workspace<D>) -> &[gradient::Slopes<D, f32>] {
+        &work.gradients32
+    }
+    fn slopes_mut<const D: usize>(work: &mut Workspace<D>) -> &mut Vec<gradient::Slopes<D, f32>> {
+        &mut work.gradients32
+    }
 }
 
 impl Scheme {
@@ -202,24 +232,52 @@ impl Scheme {
         }
     }
 
-    /// The force sweep of the Riemann schemes, reading the gradients in `work`.
-    fn riemann_forces<'a, const D: usize>(
+    /// The force sweep of the Riemann schemes, reading the gradients stored in `S` in
+    /// `work`.
+    fn riemann_forces<'a, const D: usize, S: SlopeBuffer>(
         &self,
         params: &riemann::Params,
         fluid: &'a Fluid<D>,
         boundary: &'a Boundary<D>,
         phys: &'a Physics<D>,
         work: &'a Workspace<D>,
-    ) -> rdivu::Forces<'a, D> {
+    ) -> rdivu::Forces<'a, D, S> {
         rdivu::Forces {
             fluid,
             boundary,
-            gradients: params.muscl.then_some(&work.gradients[..]),
+            gradients: params.muscl.then_some(S::slopes(work)),
             beta: params.beta(),
             cleaning: self.cleaning(),
             phys,
             precision: params.precision,
         }
+    }
+
+    /// Gradient sweep (with MUSCL) into the slopes stored in `S`, then the force sweep of
+    /// the Riemann schemes into `out`.
+    #[allow(clippy::too_many_arguments)]
+    fn riemann_rates<const D: usize, K: Kernel<D>, S: SlopeBuffer>(
+        &self,
+        params: &riemann::Params,
+        nb: &Neighbourhood<'_, D, K>,
+        fluid: &Fluid<D>,
+        boundary: &Boundary<D>,
+        phys: &Physics<D>,
+        work: &mut Workspace<D>,
+        out: &mut [Rate<D>],
+    ) {
+        if params.muscl {
+            let sweep = gradient::GradientSweep::new(fluid, boundary, phys);
+            let t = std::time::Instant::now();
+            let slopes = S::slopes_mut(work);
+            slopes.resize(fluid.len(), gradient::Slopes::default());
+            gather(nb, &sweep, slopes);
+            work.gradient_seconds += t.elapsed().as_secs_f64();
+        }
+        let forces = self.riemann_forces::<D, S>(params, fluid, boundary, phys, work);
+        let t = std::time::Instant::now();
+        gather(nb, &forces, out);
+        work.force_seconds += t.elapsed().as_secs_f64();
     }
 
     /// Force of the fluid on each boundary particle of `walls` (see
@@ -239,10 +297,17 @@ impl Scheme {
                 let forces = classical::Forces::new(fluid, boundary, *params, phys);
                 wall_loads(nb, &forces, &fluid.mass, walls)
             }
-            Scheme::Riemann(params) | Scheme::Rdivu(params, _) => {
-                let forces = self.riemann_forces(params, fluid, boundary, phys, work);
-                wall_loads(nb, &forces, &fluid.mass, walls)
-            }
+            Scheme::Riemann(params) | Scheme::Rdivu(params, _) => match params.precision {
+                Precision::Double => {
+                    let forces =
+                        self.riemann_forces::<D, Real>(params, fluid, boundary, phys, work);
+                    wall_loads(nb, &forces, &fluid.mass, walls)
+                }
+                Precision::Mixed => {
+                    let forces = self.riemann_forces::<D, f32>(params, fluid, boundary, phys, work);
+                    wall_loads(nb, &forces, &fluid.mass, walls)
+                }
+            },
         }
     }
 
@@ -264,18 +329,12 @@ impl Scheme {
                 work.force_seconds += t.elapsed().as_secs_f64();
             }
             Scheme::Riemann(params) | Scheme::Rdivu(params, _) => {
-                if params.muscl {
-                    let sweep = gradient::GradientSweep::new(fluid, boundary, phys);
-                    let t = std::time::Instant::now();
-                    work.gradients
-                        .resize(fluid.len(), gradient::Slopes::default());
-                    gather(nb, &sweep, &mut work.gradients);
-                    work.gradient_seconds += t.elapsed().as_secs_f64();
+                match params.precision {
+                    Precision::Double => self
+                        .riemann_rates::<D, K, Real>(params, nb, fluid, boundary, phys, work, out),
+                    Precision::Mixed => self
+                        .riemann_rates::<D, K, f32>(params, nb, fluid, boundary, phys, work, out),
                 }
-                let forces = self.riemann_forces(params, fluid, boundary, phys, work);
-                let t = std::time::Instant::now();
-                gather(nb, &forces, out);
-                work.force_seconds += t.elapsed().as_secs_f64();
             }
         }
     }

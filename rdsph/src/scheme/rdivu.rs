@@ -29,7 +29,7 @@ use super::riemann::{intermediate_velocity_with, star_with, Beta, Side};
 use super::{viscous_acceleration, ForceSums, Physics, Rate};
 use crate::boundary::{mirror, PairState};
 use crate::eos::Tait;
-use crate::math::{Lane, Lanes, Lanes32, Real, Scalar, Vector, LANES, LANES32};
+use crate::math::{Lane, Lanes, Lanes32, Real, Scalar, Stored, Vector, LANES, LANES32};
 use crate::pairloop::Precision;
 use crate::pairloop::{Interaction, Pair};
 use crate::particles::{Boundary, Fluid};
@@ -215,13 +215,15 @@ pub fn pair_terms<const D: usize, T: Scalar>(
 }
 
 /// The force sweep of the Riemann schemes: continuity, momentum and (with cleaning) `psi`.
-pub struct Forces<'a, const D: usize> {
+/// `S` is the type the slopes are stored in: `f64`, or `f32` in mixed precision, whose
+/// `f32` lanes round them to `f32` anyway.
+pub struct Forces<'a, const D: usize, S = Real> {
     /// Fluid state.
     pub fluid: &'a Fluid<D>,
     /// Boundary particles.
     pub boundary: &'a Boundary<D>,
     /// Corrected gradients of every fluid particle, for MUSCL; `None` for first order.
-    pub gradients: Option<&'a [Slopes<D>]>,
+    pub gradients: Option<&'a [Slopes<D, S>]>,
     /// Riemann solver dissipation.
     pub beta: Beta,
     /// Divergence cleaning; `None` for the Riemann-only scheme.
@@ -232,7 +234,7 @@ pub struct Forces<'a, const D: usize> {
     pub precision: Precision,
 }
 
-impl<const D: usize> Forces<'_, D> {
+impl<const D: usize, S: Stored> Forces<'_, D, S> {
     /// The pair terms of one pair with its Riemann sides.
     #[inline(always)]
     fn terms(
@@ -259,7 +261,7 @@ impl<const D: usize> Forces<'_, D> {
     }
 }
 
-impl<const D: usize> Forces<'_, D> {
+impl<const D: usize, S: Stored> Forces<'_, D, S> {
     /// The pair terms of a group of `W` neighbours in lanes of `T` (the driver's groups),
     /// with particle `i`'s state `si` and slopes `gi` in every lane.
     #[inline(always)]
@@ -320,7 +322,7 @@ pub struct Sums<const D: usize> {
     sums: ForceSums<D>,
 }
 
-impl<const D: usize> Interaction<D> for Forces<'_, D> {
+impl<const D: usize, S: Stored> Interaction<D> for Forces<'_, D, S> {
     type Acc = Sums<D>;
     type Out = Rate<D>;
     #[inline(always)]
@@ -347,7 +349,15 @@ impl<const D: usize> Interaction<D> for Forces<'_, D> {
         // states differ by the hydrostatic head rho0 g . (x_j - x_i)
         let (sides, dp_eq) = match self.gradients {
             Some(g) => (
-                muscl_sides(&si, &sj, &g[i], &g[j], &e, &x_ji, &self.phys.eos),
+                muscl_sides(
+                    &si,
+                    &sj,
+                    &g[i].real(),
+                    &g[j].real(),
+                    &e,
+                    &x_ji,
+                    &self.phys.eos,
+                ),
                 0.0,
             ),
             None => (
@@ -593,7 +603,7 @@ mod tests {
         ] {
             let phys = setup.phys(viscosity);
             let sweep = GradientSweep::new(&fluid, &boundary, &phys);
-            let gradients = gather_vec(&setup.neighbourhood(), &sweep);
+            let gradients: Vec<Slopes<D>> = gather_vec(&setup.neighbourhood(), &sweep);
             let forces = Forces {
                 fluid: &fluid,
                 boundary: &boundary,
@@ -617,13 +627,37 @@ mod tests {
         lanes_match_pairs::<3>(7);
     }
 
-    /// Mixed precision (the force sweep in `f32` lanes, over lists with a skin of 0.3 h;
-    /// the gradients stay `f64`) against double: the rates' largest deviation relative to
-    /// the largest rate, for MUSCL and first order, with and without cleaning, 2-D and
-    /// 3-D.
-    fn mixed_deviation<const D: usize>(n: usize) -> Vec<(Real, Real)> {
+    /// The gradient sweep (slopes stored in `S`) and force sweep of R-div(u) over `nb`.
+    fn sweeps<const D: usize, K: Kernel<D>, S: Stored>(
+        nb: &crate::pairloop::Neighbourhood<'_, D, K>,
+        fluid: &Fluid<D>,
+        boundary: &Boundary<D>,
+        phys: &Physics<D>,
+        muscl: bool,
+        cleaning: bool,
+        precision: Precision,
+    ) -> Vec<Rate<D>> {
         use crate::pairloop::gather_vec;
         use crate::scheme::gradient::GradientSweep;
+        let sweep = GradientSweep::new(fluid, boundary, phys);
+        let gradients: Vec<Slopes<D, S>> = gather_vec(nb, &sweep);
+        let forces = Forces {
+            fluid,
+            boundary,
+            gradients: muscl.then_some(&gradients[..]),
+            beta: Beta::Limited { eta: 3.0 },
+            cleaning: cleaning.then(Cleaning::default),
+            phys,
+            precision,
+        };
+        gather_vec(nb, &forces)
+    }
+
+    /// Mixed precision (the force sweep in `f32` lanes, over lists with a skin of 0.3 h;
+    /// the slopes stored in `f32`, as the solver stores them) against double: the rates'
+    /// largest deviation relative to the largest rate, for MUSCL and first order, with and
+    /// without cleaning, 2-D and 3-D.
+    fn mixed_deviation<const D: usize>(n: usize) -> Vec<(Real, Real)> {
         use crate::scheme::lanes_check::{block, relative_deviation, Setup};
         let (fluid, boundary) = block::<D>(n, 0.01, true);
         let setup = Setup::new(&fluid, &boundary);
@@ -631,23 +665,25 @@ mod tests {
         let mut out = Vec::new();
         for (muscl, cleaning, viscosity) in [(true, true, 1e-3), (false, false, 0.0)] {
             let phys = setup.phys(viscosity);
-            let rates = |precision: Precision| {
-                let nb = match precision {
-                    Precision::Double => setup.neighbourhood(),
-                    Precision::Mixed => skin.neighbourhood(&fluid, &boundary),
-                };
-                let sweep = GradientSweep::new(&fluid, &boundary, &phys);
-                let gradients = gather_vec(&nb, &sweep);
-                let forces = Forces {
-                    fluid: &fluid,
-                    boundary: &boundary,
-                    gradients: muscl.then_some(&gradients[..]),
-                    beta: Beta::Limited { eta: 3.0 },
-                    cleaning: cleaning.then(Cleaning::default),
-                    phys: &phys,
+            let rates = |precision: Precision| match precision {
+                Precision::Double => sweeps::<D, _, Real>(
+                    &setup.neighbourhood(),
+                    &fluid,
+                    &boundary,
+                    &phys,
+                    muscl,
+                    cleaning,
                     precision,
-                };
-                gather_vec(&nb, &forces)
+                ),
+                Precision::Mixed => sweeps::<D, _, f32>(
+                    &skin.neighbourhood(&fluid, &boundary),
+                    &fluid,
+                    &boundary,
+                    &phys,
+                    muscl,
+                    cleaning,
+                    precision,
+                ),
             };
             let (exact, approx) = (rates(Precision::Double), rates(Precision::Mixed));
             out.push(relative_deviation(&exact, &approx, phys.gravity));
