@@ -108,7 +108,7 @@ fn main() {
         let vol: Vec<Real> = (0..n).map(|i| f.mass[i] / f.rho[i]).collect();
         let interior: Vec<bool> = (0..n).map(|i| d.interior(i)).collect();
         let div: Vec<Real> = (0..n)
-            .map(|i| if interior[i] { d.value[i] } else { 0.0 })
+            .map(|i| if interior[i] { d.at[i].value } else { 0.0 })
             .collect();
         let cont: Vec<Real> = (0..n).map(|i| -sim.rates[i].drho / f.rho[i]).collect();
         let grid = CellGrid::build(&f.x, 2.0 * h);
@@ -158,8 +158,8 @@ fn main() {
         let psi: Vec<Real> = f.psi.clone();
         let p: Vec<Real> = f.p.clone();
         let m = &interior;
-        let deep: Vec<bool> = (0..n).map(|i| m[i] && d.fill[i] >= 0.99).collect();
-        let shallow: Vec<bool> = (0..n).map(|i| m[i] && d.fill[i] < 0.99).collect();
+        let deep: Vec<bool> = (0..n).map(|i| m[i] && d.at[i].fill >= 0.99).collect();
+        let shallow: Vec<bool> = (0..n).map(|i| m[i] && d.at[i].fill < 0.99).collect();
         let jet: Vec<bool> = (0..n).map(|i| m[i] && f.x[i][0].abs() < 0.3).collect();
         let away: Vec<bool> = (0..n).map(|i| m[i] && f.x[i][0].abs() >= 0.3).collect();
         let cint: Vec<bool> = (0..n).map(|i| m[i] && cont[i].is_finite()).collect();

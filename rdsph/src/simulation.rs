@@ -21,7 +21,7 @@ use crate::neighbours::{CellGrid, NeighbourList};
 use crate::open::OpenBoundaries;
 use crate::pairloop::{for_each_fluid_near, gather_vec, Neighbourhood};
 use crate::particles::{permute, retain, Boundary, Fluid};
-use crate::scheme::gradient::GradientSweep;
+use crate::scheme::gradient::{GradientSweep, Gradients};
 use crate::scheme::shifting::ShiftSweep;
 use crate::scheme::{Physics, Rate, Scheme, SchemeKind, Workspace};
 use rayon::prelude::*;
@@ -163,20 +163,45 @@ pub struct Timings {
 /// `div u` of every fluid particle with how full its kernel support is.
 #[derive(Clone, Debug, Default)]
 pub struct DivU {
+    /// Particle `i`'s record (16 bytes: the sweep writes it directly, with no 64-byte
+    /// [`Gradients`](crate::scheme::gradient::Gradients) record held for every particle).
+    pub at: Vec<DivUAt>,
+}
+
+/// `div u` of one fluid particle with how full its kernel support is.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct DivUAt {
     /// Corrected `div u` (1/s); `NaN` where the correction matrix is singular.
-    pub value: Vec<Real>,
+    pub value: Real,
     /// `trace(M_i)/D` (see [`crate::scheme::gradient::Gradients::fill`]).
-    pub fill: Vec<Real>,
+    pub fill: Real,
+}
+
+impl<const D: usize> From<Gradients<D>> for DivUAt {
+    fn from(g: Gradients<D>) -> Self {
+        DivUAt {
+            value: if g.corrected { g.div_u() } else { Real::NAN },
+            fill: g.fill,
+        }
+    }
 }
 
 impl DivU {
     /// Smallest support fill of an interior particle.
     pub const INTERIOR_FILL: Real = 0.9;
+    /// Zero `div u` and fill for `n` particles (the snapshot of a state whose `div u` is
+    /// not computed).
+    pub fn zero(n: usize) -> Self {
+        DivU {
+            at: vec![DivUAt::default(); n],
+        }
+    }
     /// Whether particle `i` is in the interior of the fluid (support at least 90 % full),
     /// where `div u` measures compressibility: near a free surface a truncated support
     /// measures the spreading of the surface as much.
     pub fn interior(&self, i: usize) -> bool {
-        self.fill[i] >= Self::INTERIOR_FILL && self.value[i].is_finite()
+        let d = self.at[i];
+        d.fill >= Self::INTERIOR_FILL && d.value.is_finite()
     }
 }
 
@@ -708,14 +733,10 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
     /// [`crate::scheme::gradient::MIN_RCOND`]), where a one-sided sum of two or three
     /// neighbours measures nothing but their separation.
     pub fn div_u(&self) -> DivU {
-        let sweep: GradientSweep<D> = GradientSweep::new(&self.fluid, &self.boundary, &self.phys);
-        let g = gather_vec(&self.neighbourhood(), &sweep);
+        let sweep: GradientSweep<D, DivUAt> =
+            GradientSweep::new(&self.fluid, &self.boundary, &self.phys);
         DivU {
-            value: g
-                .iter()
-                .map(|g| if g.corrected { g.div_u() } else { Real::NAN })
-                .collect(),
-            fill: g.iter().map(|g| g.fill).collect(),
+            at: gather_vec(&self.neighbourhood(), &sweep),
         }
     }
 
@@ -732,7 +753,7 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
             d.mass += f.mass[i];
             d.max_speed = d.max_speed.max(v2.sqrt());
             if div_u.interior(i) {
-                let (vi, di) = (f.mass[i] / f.rho[i], div_u.value[i]);
+                let (vi, di) = (f.mass[i] / f.rho[i], div_u.at[i].value);
                 vol += vi;
                 div2 += vi * di * di;
                 d.div_u_max = d.div_u_max.max(di.abs());
@@ -866,7 +887,7 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
             .collect();
         pressure.extend(wall_p.iter().map(|&p| p as f32));
         density.extend(wall_p.iter().map(|&p| self.phys.eos.density(p) as f32));
-        let mut div: Vec<f32> = div_u.value.iter().map(|&d| d as f32).collect();
+        let mut div: Vec<f32> = div_u.at.iter().map(|d| d.value as f32).collect();
         div.resize(n, 0.0);
         let mut psi: Vec<f32> = f.psi.iter().map(|&d| d as f32).collect();
         psi.resize(n, 0.0);
@@ -1002,11 +1023,7 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
                 status = format!("unstable: {reason}");
                 // keep the bad state for inspection as one more snapshot; the last
                 // checkpoint stays the last good state
-                let n = self.fluid.len();
-                let div = DivU {
-                    value: vec![0.0; n],
-                    fill: vec![0.0; n],
-                };
+                let div = DivU::zero(self.fluid.len());
                 out.snapshot(self.time, &self.snapshot(&div))?;
                 break;
             }
