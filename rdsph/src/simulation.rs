@@ -13,7 +13,7 @@ use crate::integrate::{
     kick, kick_drift, kick_with_state, maxima, time_step, HalfStep, Maxima, StepLimits,
 };
 use crate::io::checkpoint as ckpt;
-use crate::io::vtk::{Snapshot, Values};
+use crate::io::vtk::{Kind, PointData, Snapshot, Values};
 use crate::io::{OutputDir, OutputError, Summary};
 use crate::kernel::{CubicSpline, Kernel, KernelKind, WendlandC2};
 use crate::math::{Real, Vector};
@@ -202,6 +202,112 @@ impl DivU {
     pub fn interior(&self, i: usize) -> bool {
         let d = self.at[i];
         d.fill >= Self::INTERIOR_FILL && d.value.is_finite()
+    }
+}
+
+/// A snapshot of a [`Simulation`] for [`vtk::write_vtu`]: each array is made when it is
+/// written and dropped after, so an output holds one array (at most 12 bytes per
+/// particle) instead of the whole snapshot (45 bytes per particle).
+pub struct SnapshotView<'a, const D: usize, K: Kernel<D>> {
+    sim: &'a Simulation<D, K>,
+    div_u: &'a DivU,
+    /// Mirrored wall pressure at each boundary particle (Pa).
+    wall_p: Vec<Real>,
+}
+
+impl<const D: usize, K: Kernel<D>> SnapshotView<'_, D, K> {
+    /// Point-data arrays in file order.
+    const ARRAYS: [(&'static str, Kind); 7] = [
+        ("pressure", Kind::F32(1)),
+        ("density", Kind::F32(1)),
+        ("velocity", Kind::F32(3)),
+        ("div_u", Kind::F32(1)),
+        ("psi", Kind::F32(1)),
+        ("kind", Kind::U8),
+        ("id", Kind::I32),
+    ];
+
+    /// Point coordinates, 3 per point: fluid particles, then boundary particles.
+    fn points(&self) -> Vec<f32> {
+        let (f, b) = (&self.sim.fluid, &self.sim.boundary);
+        vectors3(f.x.iter().chain(&b.x), f.len() + b.len())
+    }
+
+    /// Point-data array `k` of [`Self::ARRAYS`]: fluid particles, then boundary particles.
+    fn array(&self, k: usize) -> Values {
+        let (f, b) = (&self.sim.fluid, &self.sim.boundary);
+        let n = f.len() + b.len();
+        let scalars = |fluid: &mut dyn Iterator<Item = Real>,
+                       wall: &mut dyn Iterator<Item = Real>| {
+            let mut data = Vec::with_capacity(n);
+            data.extend(fluid.map(|v| v as f32));
+            data.extend(wall.map(|v| v as f32));
+            Values::F32 {
+                components: 1,
+                data,
+            }
+        };
+        let zeros = || std::iter::repeat_n(0.0, b.len());
+        match k {
+            0 => scalars(&mut f.p.iter().copied(), &mut self.wall_p.iter().copied()),
+            1 => {
+                let eos = self.sim.phys.eos;
+                scalars(
+                    &mut f.rho.iter().copied(),
+                    &mut self.wall_p.iter().map(|&p| eos.density(p)),
+                )
+            }
+            2 => Values::F32 {
+                components: 3,
+                data: vectors3(f.v.iter().chain(&b.v), n),
+            },
+            3 => scalars(&mut self.div_u.at.iter().map(|d| d.value), &mut zeros()),
+            4 => scalars(&mut f.psi.iter().copied(), &mut zeros()),
+            5 => {
+                let mut kind = vec![0u8; f.len()];
+                kind.resize(n, 1);
+                Values::U8(kind)
+            }
+            _ => {
+                let mut id: Vec<i32> = Vec::with_capacity(n);
+                id.extend(f.id.iter().map(|&k| k as i32));
+                id.extend((0..b.len() as i32).map(|k| -1 - k));
+                Values::I32(id)
+            }
+        }
+    }
+}
+
+/// `n` vectors as 3 `f32` components each (2-D vectors get `z = 0`).
+fn vectors3<'v, const D: usize>(v: impl Iterator<Item = &'v Vector<D>>, n: usize) -> Vec<f32> {
+    let mut out = Vec::with_capacity(3 * n);
+    for x in v {
+        for k in 0..3 {
+            out.push(if k < D { x[k] as f32 } else { 0.0 });
+        }
+    }
+    out
+}
+
+impl<const D: usize, K: Kernel<D>> PointData for SnapshotView<'_, D, K> {
+    fn len(&self) -> usize {
+        self.sim.fluid.len() + self.sim.boundary.len()
+    }
+    fn layout(&self) -> Vec<(String, Kind)> {
+        Self::ARRAYS
+            .iter()
+            .map(|&(name, kind)| (name.to_string(), kind))
+            .collect()
+    }
+    fn with_array(
+        &self,
+        k: usize,
+        f: &mut dyn FnMut(&Values) -> std::io::Result<()>,
+    ) -> std::io::Result<()> {
+        f(&self.array(k))
+    }
+    fn with_points(&self, f: &mut dyn FnMut(&[f32]) -> std::io::Result<()>) -> std::io::Result<()> {
+        f(&self.points())
     }
 }
 
@@ -859,63 +965,31 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
         r
     }
 
-    /// The particles as a VTK snapshot; fluid first, then boundary particles (whose
-    /// pressure is the mirrored wall pressure averaged over their fluid neighbours).
+    /// The particles as a VTK snapshot in memory (every array of
+    /// [`Simulation::snapshot_view`], which the outputs write without this copy).
     pub fn snapshot(&self, div_u: &DivU) -> Snapshot {
-        let f = &self.fluid;
-        let b = &self.boundary;
-        let nf = f.len();
-        let n = nf + b.len();
-        let mut points = Vec::with_capacity(3 * n);
-        let v3 = |v: &Vector<D>, out: &mut Vec<f32>| {
-            for k in 0..3 {
-                out.push(if k < D { v[k] as f32 } else { 0.0 });
-            }
-        };
-        for x in f.x.iter().chain(&b.x) {
-            v3(x, &mut points);
-        }
-        let mut vel = Vec::with_capacity(3 * n);
-        for v in f.v.iter().chain(&b.v) {
-            v3(v, &mut vel);
-        }
-        let mut pressure: Vec<f32> = f.p.iter().map(|&p| p as f32).collect();
-        let mut density: Vec<f32> = f.rho.iter().map(|&r| r as f32).collect();
-        let wall_p: Vec<Real> = (0..b.len())
-            .into_par_iter()
-            .map(|w| self.wall_pressure(w))
-            .collect();
-        pressure.extend(wall_p.iter().map(|&p| p as f32));
-        density.extend(wall_p.iter().map(|&p| self.phys.eos.density(p) as f32));
-        let mut div: Vec<f32> = div_u.at.iter().map(|d| d.value as f32).collect();
-        div.resize(n, 0.0);
-        let mut psi: Vec<f32> = f.psi.iter().map(|&d| d as f32).collect();
-        psi.resize(n, 0.0);
-        let mut kind = vec![0u8; nf];
-        kind.resize(n, 1);
-        let mut id: Vec<i32> = f.id.iter().map(|&k| k as i32).collect();
-        id.extend((0..b.len() as i32).map(|k| -1 - k));
-        let s = |data| Values::F32 {
-            components: 1,
-            data,
-        };
+        let view = self.snapshot_view(div_u);
         Snapshot {
-            points,
-            fields: vec![
-                ("pressure".into(), s(pressure)),
-                ("density".into(), s(density)),
-                (
-                    "velocity".into(),
-                    Values::F32 {
-                        components: 3,
-                        data: vel,
-                    },
-                ),
-                ("div_u".into(), s(div)),
-                ("psi".into(), s(psi)),
-                ("kind".into(), Values::U8(kind)),
-                ("id".into(), Values::I32(id)),
-            ],
+            points: view.points(),
+            fields: SnapshotView::<D, K>::ARRAYS
+                .iter()
+                .enumerate()
+                .map(|(k, &(name, _))| (name.to_string(), view.array(k)))
+                .collect(),
+        }
+    }
+
+    /// The particles as a VTK snapshot made array by array as it is written; fluid first,
+    /// then boundary particles (whose pressure is the mirrored wall pressure averaged over
+    /// their fluid neighbours).
+    pub fn snapshot_view<'a>(&'a self, div_u: &'a DivU) -> SnapshotView<'a, D, K> {
+        SnapshotView {
+            sim: self,
+            div_u,
+            wall_p: (0..self.boundary.len())
+                .into_par_iter()
+                .map(|w| self.wall_pressure(w))
+                .collect(),
         }
     }
 
@@ -973,7 +1047,7 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
                     }
                 }
                 if snapshot {
-                    out.snapshot(self.time, &self.snapshot(&div))?;
+                    out.snapshot(self.time, &self.snapshot_view(&div))?;
                     for k in 0..self.bodies.len() {
                         for mut r in self.surface_pressure(k) {
                             r.insert(0, self.time);
@@ -1024,7 +1098,7 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
                 // keep the bad state for inspection as one more snapshot; the last
                 // checkpoint stays the last good state
                 let div = DivU::zero(self.fluid.len());
-                out.snapshot(self.time, &self.snapshot(&div))?;
+                out.snapshot(self.time, &self.snapshot_view(&div))?;
                 break;
             }
             if self.fluid.is_empty() {
@@ -1035,7 +1109,7 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
         if status == "completed" {
             if state.last_out < self.time - eps {
                 let div = self.div_u();
-                out.snapshot(self.time, &self.snapshot(&div))?;
+                out.snapshot(self.time, &self.snapshot_view(&div))?;
                 state.n_out += 1;
                 state.last_out = self.time;
             }

@@ -356,7 +356,11 @@ impl OutputDir {
     }
 
     /// Writes snapshot number `self.pvd.len()` at time `t` and updates `particles.pvd`.
-    pub fn snapshot(&mut self, t: f64, s: &vtk::Snapshot) -> Result<(), OutputError> {
+    pub fn snapshot(
+        &mut self,
+        t: f64,
+        s: &(impl vtk::PointData + ?Sized),
+    ) -> Result<(), OutputError> {
         let name = format!("particles_{:06}.vtu", self.pvd.len());
         let path = self.dir.join(&name);
         vtk::write_atomic_with(&path, |w| vtk::write_vtu(w, s)).map_err(err(&path))?;

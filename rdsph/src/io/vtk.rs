@@ -25,18 +25,48 @@ pub enum Values {
     I32(Vec<i32>),
 }
 
-impl Values {
-    fn vtk_type(&self) -> &'static str {
+/// Element type and components per point of a point-data array.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    /// `f32` with this many components per point (1 or 3).
+    F32(usize),
+    /// One byte per point.
+    U8,
+    /// One `i32` per point.
+    I32,
+}
+
+impl Kind {
+    fn vtk_type(self) -> &'static str {
         match self {
-            Values::F32 { .. } => "Float32",
-            Values::U8(_) => "UInt8",
-            Values::I32(_) => "Int32",
+            Kind::F32(_) => "Float32",
+            Kind::U8 => "UInt8",
+            Kind::I32 => "Int32",
         }
     }
-    fn components(&self) -> usize {
+    fn components(self) -> usize {
         match self {
-            Values::F32 { components, .. } => *components,
+            Kind::F32(c) => c,
             _ => 1,
+        }
+    }
+    /// Bytes per point.
+    fn bytes(self) -> usize {
+        match self {
+            Kind::F32(c) => 4 * c,
+            Kind::U8 => 1,
+            Kind::I32 => 4,
+        }
+    }
+}
+
+impl Values {
+    /// Element type and components per point.
+    pub fn kind(&self) -> Kind {
+        match self {
+            Values::F32 { components, .. } => Kind::F32(*components),
+            Values::U8(_) => Kind::U8,
+            Values::I32(_) => Kind::I32,
         }
     }
     /// The value of component `c` at point `k`, as `f64`.
@@ -70,6 +100,43 @@ impl Snapshot {
     /// The array called `name`.
     pub fn field(&self, name: &str) -> Option<&Values> {
         self.fields.iter().find(|(n, _)| n == name).map(|(_, v)| v)
+    }
+}
+
+/// What [`write_vtu`] writes: the names and kinds of the point-data arrays up front (their
+/// offsets in the file follow from them), then each array, and the points, only when it
+/// is written. A source that makes its arrays on demand ([`crate::simulation::SnapshotView`])
+/// so holds one array at a time instead of a whole [`Snapshot`].
+pub trait PointData {
+    /// Number of points.
+    fn len(&self) -> usize;
+    /// True when there are no points.
+    fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    /// Name and kind of each point-data array, in file order.
+    fn layout(&self) -> Vec<(String, Kind)>;
+    /// Calls `f` with point-data array `k` (of the kind [`PointData::layout`] gives).
+    fn with_array(&self, k: usize, f: &mut dyn FnMut(&Values) -> io::Result<()>) -> io::Result<()>;
+    /// Calls `f` with the point coordinates, 3 per point.
+    fn with_points(&self, f: &mut dyn FnMut(&[f32]) -> io::Result<()>) -> io::Result<()>;
+}
+
+impl PointData for Snapshot {
+    fn len(&self) -> usize {
+        Snapshot::len(self)
+    }
+    fn layout(&self) -> Vec<(String, Kind)> {
+        self.fields
+            .iter()
+            .map(|(n, v)| (n.clone(), v.kind()))
+            .collect()
+    }
+    fn with_array(&self, k: usize, f: &mut dyn FnMut(&Values) -> io::Result<()>) -> io::Result<()> {
+        f(&self.fields[k].1)
+    }
+    fn with_points(&self, f: &mut dyn FnMut(&[f32]) -> io::Result<()>) -> io::Result<()> {
+        f(&self.points)
     }
 }
 
@@ -122,21 +189,22 @@ impl<'a> Block<'a> {
     }
 }
 
-/// Writes a snapshot as a `.vtu` file to `w`, the arrays straight from `s` (no copy of
-/// the snapshot in memory).
-pub fn write_vtu(w: &mut impl io::Write, s: &Snapshot) -> io::Result<()> {
-    let n = s.len();
-    // the appended blocks in file order: point data, points, cells
-    let mut blocks: Vec<Block> = s.fields.iter().map(|(_, v)| Block::of(v)).collect();
-    blocks.push(Block::F32(&s.points));
-    blocks.push(Block::Count { from: 0, n }); // connectivity
-    blocks.push(Block::Count { from: 1, n }); // offsets
-    blocks.push(Block::Repeat { byte: 1, n }); // types: VTK_VERTEX
-    let offsets: Vec<usize> = blocks
-        .iter()
-        .scan(0, |off, b| {
+/// Writes a snapshot as a `.vtu` file to `w`, each array straight from `d` as it comes (no
+/// copy of the snapshot in memory). An array whose length is not the layout's for
+/// [`PointData::len`] points is an `InvalidData` error, not a corrupt file.
+pub fn write_vtu(w: &mut impl io::Write, d: &(impl PointData + ?Sized)) -> io::Result<()> {
+    let n = d.len();
+    let layout = d.layout();
+    // the appended blocks in file order: point data, points, cells (connectivity,
+    // offsets, types)
+    let cells = [4 * n, 4 * n, n];
+    let lengths = layout.iter().map(|(_, k)| n * k.bytes());
+    let offsets: Vec<usize> = lengths
+        .chain([12 * n])
+        .chain(cells)
+        .scan(0, |off, len| {
             let at = *off;
-            *off += 8 + b.len();
+            *off += 8 + len;
             Some(at)
         })
         .collect();
@@ -149,17 +217,17 @@ pub fn write_vtu(w: &mut impl io::Write, s: &Snapshot) -> io::Result<()> {
         "    <Piece NumberOfPoints=\"{n}\" NumberOfCells=\"{n}\">"
     );
     xml.push_str("      <PointData>\n");
-    for ((name, v), off) in s.fields.iter().zip(&offsets) {
+    for ((name, kind), off) in layout.iter().zip(&offsets) {
         let _ = writeln!(
             xml,
             "        <DataArray type=\"{}\" Name=\"{}\" NumberOfComponents=\"{}\" format=\"appended\" offset=\"{}\"/>",
-            v.vtk_type(),
+            kind.vtk_type(),
             name,
-            v.components(),
+            kind.components(),
             off
         );
     }
-    let k = s.fields.len();
+    let k = layout.len();
     xml.push_str("      </PointData>\n      <Points>\n");
     let _ = writeln!(xml, "        <DataArray type=\"Float32\" Name=\"Points\" NumberOfComponents=\"3\" format=\"appended\" offset=\"{}\"/>", offsets[k]);
     xml.push_str("      </Points>\n      <Cells>\n");
@@ -180,9 +248,36 @@ pub fn write_vtu(w: &mut impl io::Write, s: &Snapshot) -> io::Result<()> {
     xml.push_str("      </Cells>\n    </Piece>\n  </UnstructuredGrid>\n");
     xml.push_str("  <AppendedData encoding=\"raw\">\n_");
     w.write_all(xml.as_bytes())?;
-    for b in &blocks {
-        b.write_to(w)?;
+    let mut write = |b: Block, expected: usize, name: &str| {
+        if b.len() != expected {
+            return Err(io::Error::new(
+                io::ErrorKind::InvalidData,
+                format!(
+                    "array {name}: {} bytes where {n} points take {expected}",
+                    b.len()
+                ),
+            ));
+        }
+        b.write_to(w)
+    };
+    for (a, (name, kind)) in layout.iter().enumerate() {
+        d.with_array(a, &mut |v| {
+            if v.kind() != *kind {
+                return Err(io::Error::new(
+                    io::ErrorKind::InvalidData,
+                    format!(
+                        "array {name}: {:?} where the layout says {kind:?}",
+                        v.kind()
+                    ),
+                ));
+            }
+            write(Block::of(v), n * kind.bytes(), name)
+        })?;
     }
+    d.with_points(&mut |p| write(Block::F32(p), 12 * n, "Points"))?;
+    Block::Count { from: 0, n }.write_to(w)?; // connectivity
+    Block::Count { from: 1, n }.write_to(w)?; // offsets
+    Block::Repeat { byte: 1, n }.write_to(w)?; // types: VTK_VERTEX
     w.write_all(b"\n  </AppendedData>\n</VTKFile>\n")
 }
 
@@ -353,6 +448,62 @@ mod tests {
         write_atomic_with(&path, |w| io::Write::write_all(w, b"new")).unwrap();
         assert_eq!(std::fs::read(&path).unwrap(), b"new");
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// Point data made on demand (each array doubled as it is asked for), optionally with
+    /// one array a point short.
+    struct OnDemand {
+        short: bool,
+    }
+
+    impl PointData for OnDemand {
+        fn len(&self) -> usize {
+            2
+        }
+        fn layout(&self) -> Vec<(String, Kind)> {
+            vec![("a".into(), Kind::F32(1)), ("id".into(), Kind::I32)]
+        }
+        fn with_array(
+            &self,
+            k: usize,
+            f: &mut dyn FnMut(&Values) -> io::Result<()>,
+        ) -> io::Result<()> {
+            match k {
+                0 => f(&Values::F32 {
+                    components: 1,
+                    data: [1.0, 2.0].iter().map(|v| 2.0 * v).collect(),
+                }),
+                _ => f(&Values::I32(if self.short { vec![3] } else { vec![3, 4] })),
+            }
+        }
+        fn with_points(&self, f: &mut dyn FnMut(&[f32]) -> io::Result<()>) -> io::Result<()> {
+            f(&[0.0, 1.0, 0.0, 2.0, 3.0, 0.0])
+        }
+    }
+
+    /// Arrays made as they are written give the file of the same arrays in memory; an
+    /// array of the wrong length is an error that names it, not a corrupt file.
+    #[test]
+    fn on_demand_arrays_write_the_same_file() {
+        let s = Snapshot {
+            points: vec![0.0, 1.0, 0.0, 2.0, 3.0, 0.0],
+            fields: vec![
+                (
+                    "a".into(),
+                    Values::F32 {
+                        components: 1,
+                        data: vec![2.0, 4.0],
+                    },
+                ),
+                ("id".into(), Values::I32(vec![3, 4])),
+            ],
+        };
+        let mut streamed = Vec::new();
+        write_vtu(&mut streamed, &OnDemand { short: false }).unwrap();
+        assert_eq!(streamed, encode_vtu(&s));
+        let e = write_vtu(&mut Vec::new(), &OnDemand { short: true }).unwrap_err();
+        assert_eq!(e.kind(), io::ErrorKind::InvalidData);
+        assert!(e.to_string().contains("array id"), "{e}");
     }
 
     #[test]
