@@ -141,7 +141,29 @@ pub fn workloads(quick: bool) -> Vec<Workload> {
     w.push(patch_workload(quick));
     w.extend(sweep_workloads(quick));
     w.push(dambreak3d_workload(quick));
+    w.push(sweep_rdivu_workload(quick));
     w
+}
+
+/// R-div(u) on the 2-D dam break at 1e6 particles: its cost and memory per particle at a
+/// size where the process's fixed resident memory (binary, libraries: about 5 MB) is 5 B
+/// per particle, against 58 B in `dambreak_rdivu`.
+fn sweep_rdivu_workload(quick: bool) -> Workload {
+    let steps = if quick { QUICK_STEPS } else { SWEEP_STEPS };
+    let n: f64 = if quick { 1e5 } else { 1e6 };
+    let dx = (2.0 / n).sqrt();
+    let what = format!(
+        "cases/bench_dambreak.toml (rdivu) at ~{n:.0} particles (dx = {dx:.3e} m), {steps} steps"
+    );
+    Workload::new(
+        "sweep_rdivu_1e6",
+        what,
+        BENCH_DAMBREAK_CASE,
+        "cases/bench_dambreak.toml",
+    )
+    .set(format!("dx={dx:?}"))
+    .set("scheme.kind=rdivu")
+    .length(Length::Steps(steps))
 }
 
 fn dambreak_workloads(quick: bool) -> Vec<Workload> {

@@ -48,7 +48,8 @@ any folder: dambreak_classical and dambreak_rdivu (cases/bench_dambreak.toml, 80
 particles, to t = 0.02 s) and each in mixed precision (dambreak_classical_mixed, \
 dambreak_rdivu_mixed), patch_rdivu (cases/patch.toml at resolution 200, 200 steps), \
 sweep_1e4 ... sweep_1e6 (the 2-D dam break at 1e4 to 1e6 particles, 20 steps each; \
-sweep_4e6 with --full) and dambreak3d (cases/dambreak3d.toml at dx = 8 mm, 20 steps). \
+sweep_4e6 with --full), dambreak3d (cases/dambreak3d.toml at dx = 8 mm, 20 steps) and \
+sweep_rdivu_1e6 (the 2-D dam break with rdivu at 1e6 particles, 20 steps). \
 Each runs once per thread count, without output files. Prints a table (wall time, \
 particle-steps and pair interactions per second, share of each phase, peak memory per \
 particle) and the speed-up of 2 threads over 1, and writes every figure to bench.json. \

@@ -377,7 +377,7 @@ fn check_lays_the_particles() {
 }
 
 /// The workloads of `rdsph bench`, in the order they run (without `--full`).
-const BENCH_WORKLOADS: [&str; 11] = [
+const BENCH_WORKLOADS: [&str; 12] = [
     "dambreak_classical",
     "dambreak_classical_mixed",
     "dambreak_rdivu",
@@ -389,6 +389,7 @@ const BENCH_WORKLOADS: [&str; 11] = [
     "sweep_3e5",
     "sweep_1e6",
     "dambreak3d",
+    "sweep_rdivu_1e6",
 ];
 
 /// Keys of every run in `bench.json`.
