@@ -57,6 +57,11 @@ impl<const D: usize> CellGrid<D> {
         for k in 0..D {
             self.dims[k] = (((hi[k] - self.origin[k]) * self.inv_cell).floor() as usize) + 2;
         }
+        self.sort(points);
+    }
+
+    /// Counting sort of `points` into the cells of this origin, cell size and dims.
+    fn sort(&mut self, points: &[Vector<D>]) {
         let ncell: usize = self.dims.iter().product();
         // counting sort without a copy of the cell indices (each is computed twice, which
         // is cheaper than 4 bytes per point): histogram in start[c + 1], exclusive prefix
@@ -81,6 +86,49 @@ impl<const D: usize> CellGrid<D> {
         start[0] = 0;
         self.start = start;
         self.sorted = self.order.iter().enumerate().all(|(k, &o)| k == o as usize);
+    }
+
+    /// The grid over `points` with the given origin and cells along each axis (a
+    /// checkpoint's, [`BuiltAt`]) instead of those of the points' bounds: the grid of
+    /// then, for points in the same cells.
+    pub fn build_in(points: &[Vector<D>], cell: Real, origin: Vector<D>, dims: [usize; D]) -> Self {
+        assert!(cell > 0.0, "cell size must be positive");
+        let mut grid = Self {
+            origin,
+            inv_cell: 1.0 / cell,
+            cell,
+            dims,
+            start: Vec::new(),
+            order: Vec::new(),
+            sorted: false,
+        };
+        grid.sort(points);
+        grid
+    }
+
+    /// `x - origin` as an `f32` offset whose position `origin + offset` (in `f64`) lies in
+    /// the cell of `x` ([`BuiltAt`]): rounded to nearest, then moved by an ulp at a time
+    /// toward that cell where rounding carried it across a cell face. At most a step or
+    /// two: cells span at least two `f32` ulps of the offsets as long as the grid has
+    /// fewer than 2^22 cells along each axis, which case validation asks of the domain.
+    pub fn offset_of(&self, x: &Vector<D>) -> Vector<D, f32> {
+        let want = self.coords(x);
+        Vector(std::array::from_fn(|k| {
+            let mut v = (x[k] - self.origin[k]) as f32;
+            for _ in 0..64 {
+                let at = self.origin[k] + v as Real;
+                let c = ((at - self.origin[k]) * self.inv_cell) as isize;
+                if c == want[k] {
+                    break;
+                }
+                v = if c > want[k] {
+                    v.next_down()
+                } else {
+                    v.next_up()
+                };
+            }
+            v
+        }))
     }
 
     /// Makes this the grid of the same points after they were reordered by
@@ -216,18 +264,15 @@ impl<const D: usize> CellGrid<D> {
 /// buffers, so the parallel build writes each block independently and the buffers keep
 /// their capacity from one evaluation to the next.
 ///
-/// Verlet lists: the lists keep the positions they were built from. Built with a radius
-/// `support + skin`, they hold every pair that is inside the support as long as no point
-/// has moved more than `skin/2` since ([`NeighbourList::covers`]); the sweeps then keep
-/// reading them and drop the listed pairs that are outside the support now.
+/// Verlet lists: the lists keep the positions they were built from ([`BuiltAt`]). Built
+/// with a radius `support + skin`, they hold every pair that is inside the support as long
+/// as no point has moved more than `skin/2` since ([`NeighbourList::covers`]); the sweeps
+/// then keep reading them and drop the listed pairs that are outside the support now.
 #[derive(Clone, Debug)]
 pub struct NeighbourList<const D: usize> {
     block: usize,
     blocks: Vec<ListBlock>,
-    /// Fluid positions the lists were built from (the masks are read with their cells).
-    x: Vec<Vector<D>>,
-    /// Wall positions the lists were built from.
-    wall_x: Vec<Vector<D>>,
+    built: BuiltAt<D>,
 }
 
 impl<const D: usize> Default for NeighbourList<D> {
@@ -235,10 +280,63 @@ impl<const D: usize> Default for NeighbourList<D> {
         Self {
             block: 1,
             blocks: Vec::new(),
+            built: BuiltAt::default(),
+        }
+    }
+}
+
+/// The positions neighbour lists were built from, as the lists keep them (and a
+/// checkpoint stores them, to build the same lists again).
+///
+/// Fluid positions are `f32` offsets from the fluid grid's origin: 8 bytes per particle in
+/// 2-D instead of 16. Each offset is rounded so that `origin + offset` lies in the grid
+/// cell of the exact position (nudged by an `f32` ulp where rounding would carry it into
+/// the next cell), because the masks are read with that cell. The rounding moves a
+/// position by at most `slack` (about 1e-7 of the grid's extent), which
+/// [`NeighbourList::covers`] adds to every displacement. Walls, a few particles, keep
+/// `f64` positions.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BuiltAt<const D: usize> {
+    /// Fluid positions, as offsets from `origin` (m).
+    pub x: Vec<Vector<D, f32>>,
+    /// Origin of the offsets: the fluid grid's (m).
+    pub origin: Vector<D>,
+    /// The fluid grid's cells along each axis.
+    pub dims: [usize; D],
+    /// Largest distance between a stored fluid position and the exact one (m).
+    pub slack: Real,
+    /// Wall positions (m).
+    pub wall_x: Vec<Vector<D>>,
+}
+
+impl<const D: usize> Default for BuiltAt<D> {
+    fn default() -> Self {
+        Self {
             x: Vec::new(),
+            origin: Vector::zero(),
+            dims: [1; D],
+            slack: 0.0,
             wall_x: Vec::new(),
         }
     }
+}
+
+impl<const D: usize> BuiltAt<D> {
+    /// Fluid position `i` (m): `origin + x[i]`, formed as the sweeps form it.
+    #[inline(always)]
+    pub fn position(&self, i: usize) -> Vector<D> {
+        widen(&self.origin, &self.x[i])
+    }
+    /// Every fluid position (m).
+    pub fn positions(&self) -> Vec<Vector<D>> {
+        self.x.iter().map(|o| widen(&self.origin, o)).collect()
+    }
+}
+
+/// `origin + offset` in `f64`.
+#[inline(always)]
+fn widen<const D: usize>(origin: &Vector<D>, offset: &Vector<D, f32>) -> Vector<D> {
+    Vector(std::array::from_fn(|k| origin[k] + offset[k] as Real))
 }
 
 /// Lists of one block of particles: particle `k` of the block has the fluid masks
@@ -305,45 +403,77 @@ impl<const D: usize> NeighbourList<D> {
             trim(&mut lb.words);
             trim(&mut lb.walls);
         });
-        self.x.clear();
-        self.x.extend_from_slice(fluid);
-        self.wall_x.clear();
-        self.wall_x.extend_from_slice(wall);
+        let b = &mut self.built;
+        b.origin = fluid_grid.origin;
+        b.dims = fluid_grid.dims;
+        b.x.clear();
+        b.x.par_extend(fluid.par_iter().map(|x| fluid_grid.offset_of(x)));
+        let origin = b.origin;
+        b.slack = fluid
+            .par_iter()
+            .zip(&b.x)
+            .with_min_len(4096)
+            .map(|(x, o)| (*x - widen(&origin, o)).norm2())
+            .reduce(|| 0.0, Real::max)
+            .sqrt();
+        b.wall_x.clear();
+        b.wall_x.extend_from_slice(wall);
     }
 
     /// Whether lists built with radius `support + skin` still hold every pair of `fluid`
     /// and `wall` closer than `support`: the same numbers of points, and the largest
     /// fluid displacement `d_f` and wall displacement `d_w` since the build with
     /// `2 d_f < skin` and `d_f + d_w < skin` (a pair's separation changes by at most the sum
-    /// of its two displacements). Always false for `skin = 0`, where the lists are rebuilt
-    /// at every evaluation. Exact comparisons in `f64`: a margin of `1e-9 skin` covers
-    /// the rounding of the displacements.
+    /// of its two displacements). `d_f` is measured from the stored positions plus their
+    /// rounding `slack` ([`BuiltAt`]). Always false for `skin = 0`, where the lists are
+    /// rebuilt at every evaluation. Exact comparisons in `f64`: a margin of `1e-9 skin`
+    /// covers the rounding of the displacements.
     pub fn covers(&self, fluid: &[Vector<D>], wall: &[Vector<D>], skin: Real) -> bool {
-        if fluid.len() != self.x.len() || wall.len() != self.wall_x.len() || skin <= 0.0 {
+        let b = &self.built;
+        if fluid.len() != b.x.len() || wall.len() != b.wall_x.len() || skin <= 0.0 {
             return false;
         }
-        let moved = |now: &[Vector<D>], then: &[Vector<D>]| {
-            now.par_iter()
-                .zip(then)
+        let largest = |d2: &(dyn Fn(usize) -> Real + Sync), n: usize| {
+            (0..n)
+                .into_par_iter()
                 .with_min_len(4096)
-                .map(|(a, b)| (*a - *b).norm2())
+                .map(d2)
                 .reduce(|| 0.0, Real::max)
                 .sqrt()
         };
-        let d_f = moved(fluid, &self.x);
-        let d_w = moved(wall, &self.wall_x);
+        let d_f = largest(&|i| (fluid[i] - b.position(i)).norm2(), fluid.len()) + b.slack;
+        let d_w = largest(&|w| (wall[w] - b.wall_x[w]).norm2(), wall.len());
         let budget = skin * (1.0 - 1e-9);
         2.0 * d_f < budget && d_f + d_w < budget
     }
 
-    /// Fluid positions the lists were built from.
-    pub fn built_at(&self) -> &[Vector<D>] {
-        &self.x
+    /// The positions the lists were built from.
+    pub fn built_at(&self) -> &BuiltAt<D> {
+        &self.built
     }
 
-    /// Wall positions the lists were built from.
-    pub fn walls_built_at(&self) -> &[Vector<D>] {
-        &self.wall_x
+    /// Lists built again from a checkpoint's [`BuiltAt`] (`fluid` its positions, gridded
+    /// by `fluid_grid` over the same cells as then, [`CellGrid::build_in`]): the same
+    /// offsets, and the slack of the original build, so that [`NeighbourList::covers`]
+    /// decides as it would have. The masks are rebuilt from the stored positions and can
+    /// differ from the original ones only for pairs within `slack` of the radius, which
+    /// are outside the support while the lists cover. `None` if the offsets do not come
+    /// out the same.
+    pub fn restore(
+        block: usize,
+        built: &BuiltAt<D>,
+        fluid: &[Vector<D>],
+        fluid_grid: &CellGrid<D>,
+        wall_grid: &CellGrid<D>,
+        radius: Real,
+    ) -> Option<Self> {
+        let mut list = NeighbourList::default();
+        list.rebuild(block, fluid, fluid_grid, &built.wall_x, wall_grid, radius);
+        if list.built.x != built.x || list.built.origin != built.origin {
+            return None;
+        }
+        list.built.slack = built.slack;
+        Some(list)
     }
 
     /// Block size the lists were built with.
@@ -386,7 +516,7 @@ impl<const D: usize> NeighbourList<D> {
         let words = &b.words[b.mask_start[k] as usize..b.mask_start[k + 1] as usize];
         let mut w = 0;
         // the cells around the position of the build, which the masks are over
-        grid.for_each_range(&self.x[i], |first, last| {
+        grid.for_each_range(&self.built.position(i), |first, last| {
             for base in (first..last).step_by(64) {
                 let mut m = words[w];
                 w += 1;
@@ -777,6 +907,101 @@ mod tests {
     fn verlet_lists_hold_every_pair_within_half_the_skin_2d_3d() {
         check_verlet::<2>(1500, 0.03, 0.006);
         check_verlet::<3>(2000, 0.06, 0.01);
+    }
+
+    /// The lists' `f32` positions lie in the cells of the exact ones, also for points a
+    /// few `f64` ulps from a cell face (where rounding to `f32` alone would cross it),
+    /// within `slack` of them, and `slack` is an `f32` ulp of the extent at most.
+    #[test]
+    fn stored_positions_stay_in_their_cells() {
+        let cell = 0.1;
+        let mut pts = Vec::new();
+        for k in 1..40 {
+            let face = 0.3 + k as Real * cell;
+            for d in [-3.0, -1.0, 0.0, 1.0, 3.0] {
+                let x = face + d * face * Real::EPSILON;
+                pts.push(Vector([x, 1.7 - x / 3.0]));
+            }
+        }
+        let g = CellGrid::build(&pts, cell);
+        let none: Vec<Vector<2>> = vec![];
+        let mut list = NeighbourList::default();
+        list.rebuild(64, &pts, &g, &none, &CellGrid::build(&none, cell), cell);
+        let b = list.built_at();
+        let mut moved: Real = 0.0;
+        let mut crossing = 0;
+        for (i, x) in pts.iter().enumerate() {
+            assert_eq!(g.coords(&b.position(i)), g.coords(x), "point {i}");
+            moved = moved.max((b.position(i) - *x).norm2().sqrt());
+            let rounded = Vector(std::array::from_fn(|k| {
+                b.origin[k] + (x[k] - b.origin[k]) as f32 as Real
+            }));
+            crossing += (g.coords(&rounded) != g.coords(x)) as usize;
+        }
+        assert!(crossing > 0, "some points need the nudge");
+        assert_eq!(b.slack, moved);
+        let extent = 40.0 * cell;
+        assert!(
+            b.slack <= 2.0 * extent * f32::EPSILON as Real,
+            "{}",
+            b.slack
+        );
+    }
+
+    /// Lists built again from what they store ([`NeighbourList::restore`] over
+    /// [`CellGrid::build_in`]) visit the same pairs within the support, in the same order,
+    /// and decide [`NeighbourList::covers`] as the original lists do.
+    #[test]
+    fn restored_lists_are_the_built_ones() {
+        let (r, skin) = (0.03, 0.006);
+        let cell = r + skin;
+        let mut rng = Rng::new(5);
+        let pts: Vec<Vector<2>> = (0..1500)
+            .map(|_| Vector([rng.uniform() * 0.4 + 2.0, rng.uniform() * 0.4]))
+            .collect();
+        let wall: Vec<Vector<2>> = (0..60)
+            .map(|k| Vector([2.0 + k as Real * 0.007, -0.005]))
+            .collect();
+        let g = CellGrid::build(&pts, cell);
+        let gw = CellGrid::build(&wall, cell);
+        let mut list = NeighbourList::default();
+        list.rebuild(64, &pts, &g, &wall, &gw, cell);
+        let b = list.built_at().clone();
+        let x = b.positions();
+        let g2 = CellGrid::build_in(&x, cell, b.origin, b.dims);
+        let back = NeighbourList::restore(64, &b, &x, &g2, &gw, cell).expect("same offsets");
+        assert_eq!(back.built_at(), &b);
+        let now: Vec<Vector<2>> = pts
+            .iter()
+            .map(|p| *p + Vector([0.3 * skin, -0.2 * skin]))
+            .collect();
+        for (i, xi) in now.iter().enumerate() {
+            let within = |l: &NeighbourList<2>, g: &CellGrid<2>| {
+                let mut v = Vec::new();
+                l.for_each_fluid(i, g, |j| {
+                    if (*xi - now[j]).norm2() < r * r {
+                        v.push(j)
+                    }
+                });
+                let w: Vec<u32> = l
+                    .walls(i)
+                    .iter()
+                    .copied()
+                    .filter(|&w| (*xi - wall[w as usize]).norm2() < r * r)
+                    .collect();
+                (v, w)
+            };
+            assert_eq!(within(&list, &g), within(&back, &g2), "neighbours of {i}");
+        }
+        for d in [0.49, 0.499_999, 0.5] {
+            let mut moved = pts.clone();
+            moved[7][0] += d * skin;
+            assert_eq!(
+                list.covers(&moved, &wall, skin),
+                back.covers(&moved, &wall, skin),
+                "moved by {d} skin"
+            );
+        }
     }
 
     #[test]

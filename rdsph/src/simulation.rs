@@ -19,7 +19,7 @@ use crate::kernel::{CubicSpline, Kernel, KernelKind, WendlandC2};
 use crate::math::{Real, Vector};
 use crate::neighbours::{CellGrid, NeighbourList};
 use crate::open::OpenBoundaries;
-use crate::pairloop::{for_each_fluid_near, gather_vec, Neighbourhood};
+use crate::pairloop::{for_each_fluid_near, gather_vec, Neighbourhood, CHUNK};
 use crate::particles::{permute, retain, Boundary, Fluid};
 use crate::scheme::gradient::{GradientSweep, Gradients};
 use crate::scheme::shifting::ShiftSweep;
@@ -727,7 +727,7 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
     /// particle that crossed a surface since is among them unless it moved a skin since).
     /// Serial, in index order: the same for any thread count.
     fn keep_out_of_walls(&mut self) {
-        if self.boundary.is_empty() || self.list.built_at().len() != self.fluid.len() {
+        if self.boundary.is_empty() || self.list.len() != self.fluid.len() {
             return;
         }
         let b = &self.boundary;
@@ -1166,7 +1166,7 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
             v.push(b.torque);
         }
         let meta = ckpt::Meta {
-            version: 2,
+            version: ckpt::VERSION,
             dimension: D,
             case: self.case.to_toml(),
             file: file.to_string(),
@@ -1191,7 +1191,7 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
             ba: &b.a,
             lists: self
                 .list_grid
-                .then(|| (self.list.built_at(), self.list.walls_built_at())),
+                .then(|| ckpt::ListsRef::Stored(self.list.built_at())),
         };
         (meta, ckpt::Scalars { values: v }, st)
     }
@@ -1267,8 +1267,25 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
         // comes out sorted, as it was); without the lists' positions (a version 1
         // checkpoint) the next evaluation builds new lists
         let cell = sim.cell();
+        let (nf, nb) = (sim.fluid.len(), sim.boundary.len());
         match st.lists {
-            Some((x, bx)) if x.len() == sim.fluid.len() && bx.len() == sim.boundary.len() => {
+            Some(ckpt::Lists::Stored(b)) if b.x.len() == nf && b.wall_x.len() == nb => {
+                let x = b.positions();
+                sim.fluid_grid = CellGrid::build_in(&x, cell, b.origin, b.dims);
+                let wall_grid = CellGrid::build(&b.wall_x, cell);
+                let list = NeighbourList::restore(CHUNK, &b, &x, &sim.fluid_grid, &wall_grid, cell);
+                match list {
+                    Some(list) => {
+                        sim.list = list;
+                        sim.list_grid = true;
+                    }
+                    None => {
+                        sim.fluid_grid = CellGrid::build(&sim.fluid.x, cell);
+                        sim.list_grid = false;
+                    }
+                }
+            }
+            Some(ckpt::Lists::Exact(x, bx)) if x.len() == nf && bx.len() == nb => {
                 sim.fluid_grid = CellGrid::build(&x, cell);
                 let nb = Neighbourhood {
                     fluid_x: &x,

@@ -245,6 +245,22 @@ pub fn resources(c: &Case, file: &str) -> Result<(), CaseError> {
         "the domain",
         "domain",
     )?;
+    // the neighbour lists keep positions as f32 offsets, which resolve a cell while there
+    // are fewer than 2^22 along an axis (crate::neighbours::BuiltAt)
+    for (k, (lo, hi)) in c.domain.min.iter().zip(&c.domain.max).enumerate() {
+        let cells = (hi - lo) / cell;
+        if cells > MAX_CELLS_PER_AXIS {
+            return Err(CaseError::new(
+                file,
+                "domain",
+                format!(
+                    "axis {k} of the domain spans {cells:.3e} cells of size 2h = {cell:.3e}, \
+                     more than {MAX_CELLS_PER_AXIS:.0} (the neighbour lists store positions \
+                     as f32 offsets): shorten it or increase dx"
+                ),
+            ));
+        }
+    }
     let d = c.dimension.min(3);
     let (mut lo, mut hi) = (vec![Real::INFINITY; d], vec![Real::NEG_INFINITY; d]);
     let grow = |lo: &mut [Real], hi: &mut [Real], bmin: &[Real], bmax: &[Real], pad: Real| {
@@ -290,6 +306,10 @@ fn body_bounds(b: &super::body::BodyConfig) -> Option<(Vec<Real>, Vec<Real>)> {
     }
     b.boxed.as_ref().map(|bx| (bx.min.clone(), bx.max.clone()))
 }
+
+/// Most cells of size `2h` along one axis of the domain: fewer than 2^22 with room for
+/// the grid's padding and the Verlet skin.
+const MAX_CELLS_PER_AXIS: Real = 4_000_000.0;
 
 /// Checks the geometry against itself: vertex counts, fluid boxes against the particle
 /// layers of box walls, probes and bodies inside the domain. The case's vectors have

@@ -8,8 +8,11 @@
 //! f64 x scalars: the [`Scalars`] (times, time step, loop state, body states)
 //! f64 arrays: fluid x, v (D each), rho, p, mass, psi; u32 id; rates acc (D), drho, dpsi;
 //!             boundary x, normal, v, a (D each);
-//!             from version 2, where `lists`: the fluid and boundary positions the
-//!             neighbour lists were built from (D each)
+//!             where `lists`, the positions the neighbour lists were built from:
+//!             version 2: fluid and boundary positions (D f64 each); from version 3
+//!             ([`BuiltAt`]): fluid offsets (D f32 each), boundary positions (D f64
+//!             each), then the offsets' origin (D f64), the grid's cells (D u64) and
+//!             the slack (f64)
 //! u64 FNV-1a hash of every byte before it
 //! ```
 //!
@@ -19,6 +22,7 @@
 //! catches a file cut short or corrupted: a checkpoint is either complete or rejected.
 
 use crate::math::{Real, Vector};
+use crate::neighbours::BuiltAt;
 use crate::particles::Fluid;
 use crate::scheme::Rate;
 use serde::{Deserialize, Serialize};
@@ -26,6 +30,9 @@ use std::io::Write;
 use std::path::Path;
 
 const MAGIC: &[u8; 8] = b"RDSPHCK1";
+
+/// Format version this build writes (and the newest it reads).
+pub const VERSION: u32 = 3;
 
 /// Everything of a checkpoint that is not a floating-point number.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -57,7 +64,7 @@ pub struct Meta {
     pub n_boundary: usize,
     /// Rigid bodies.
     pub n_bodies: usize,
-    /// Whether the positions the neighbour lists were built from follow (version 2): a
+    /// Whether the positions the neighbour lists were built from follow (from version 2): a
     /// resumed run then keeps the same lists and stays bitwise the uninterrupted one.
     #[serde(default)]
     pub lists: bool,
@@ -85,9 +92,17 @@ pub struct State<const D: usize> {
     pub bv: Vec<Vector<D>>,
     /// Boundary accelerations (m/s^2).
     pub ba: Vec<Vector<D>>,
-    /// Fluid and boundary positions the neighbour lists were built from (where
-    /// `Meta::lists`).
-    pub lists: Option<(Vec<Vector<D>>, Vec<Vector<D>>)>,
+    /// The positions the neighbour lists were built from (where `Meta::lists`).
+    pub lists: Option<Lists<D>>,
+}
+
+/// The positions neighbour lists were built from, as a checkpoint holds them.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Lists<const D: usize> {
+    /// Version 2: fluid and boundary positions in `f64`.
+    Exact(Vec<Vector<D>>, Vec<Vector<D>>),
+    /// From version 3: what the lists keep.
+    Stored(BuiltAt<D>),
 }
 
 /// The particle arrays of a checkpoint as it is written: borrowed from the running
@@ -106,8 +121,17 @@ pub struct StateRef<'a, const D: usize> {
     pub bv: &'a [Vector<D>],
     /// Boundary accelerations (m/s^2).
     pub ba: &'a [Vector<D>],
-    /// Fluid and boundary positions the neighbour lists were built from.
-    pub lists: Option<(&'a [Vector<D>], &'a [Vector<D>])>,
+    /// The positions the neighbour lists were built from.
+    pub lists: Option<ListsRef<'a, D>>,
+}
+
+/// [`Lists`] as a checkpoint is written from them.
+#[derive(Clone, Copy, Debug)]
+pub enum ListsRef<'a, const D: usize> {
+    /// Version 2 layout.
+    Exact(&'a [Vector<D>], &'a [Vector<D>]),
+    /// Version 3 layout.
+    Stored(&'a BuiltAt<D>),
 }
 
 impl<const D: usize> State<D> {
@@ -120,7 +144,10 @@ impl<const D: usize> State<D> {
             bnormal: &self.bnormal,
             bv: &self.bv,
             ba: &self.ba,
-            lists: self.lists.as_ref().map(|(x, bx)| (&x[..], &bx[..])),
+            lists: self.lists.as_ref().map(|l| match l {
+                Lists::Exact(x, bx) => ListsRef::Exact(x, bx),
+                Lists::Stored(b) => ListsRef::Stored(b),
+            }),
         }
     }
 }
@@ -198,14 +225,43 @@ pub fn encode_to<const D: usize>(
     for a in [s.bx, s.bnormal, s.bv, s.ba] {
         o.vecs(a)?;
     }
-    if let Some((x, bx)) = s.lists {
-        assert_eq!((x.len(), bx.len()), (meta.n_fluid, meta.n_boundary));
-        o.vecs(x)?;
-        o.vecs(bx)?;
+    match s.lists {
+        None => {}
+        Some(ListsRef::Exact(x, bx)) => {
+            assert!(meta.version <= 2, "the version 2 layout");
+            assert_eq!((x.len(), bx.len()), (meta.n_fluid, meta.n_boundary));
+            o.vecs(x)?;
+            o.vecs(bx)?;
+        }
+        Some(ListsRef::Stored(b)) => {
+            assert!(meta.version >= 3, "the version 3 layout");
+            write_built_at(&mut o, b, meta)?;
+        }
     }
     let h = o.hash;
     o.w.write_all(&h.to_le_bytes())?;
     o.w.flush()
+}
+
+/// The version 3 lists: fluid offsets, wall positions, origin, cells, slack.
+fn write_built_at<W: Write, const D: usize>(
+    o: &mut Out<W>,
+    b: &BuiltAt<D>,
+    meta: &Meta,
+) -> std::io::Result<()> {
+    {
+        assert_eq!((b.x.len(), b.wall_x.len()), (meta.n_fluid, meta.n_boundary));
+        for o32 in b.x.iter().flat_map(|x| x.0) {
+            o.bytes(&o32.to_bits().to_le_bytes())?;
+        }
+        o.vecs(&b.wall_x)?;
+        o.f64s(b.origin.0)?;
+        for n in b.dims {
+            o.bytes(&(n as u64).to_le_bytes())?;
+        }
+        o.f64s([b.slack])?;
+    }
+    Ok(())
 }
 
 /// Encodes a checkpoint in memory ([`encode_to`] into a buffer).
@@ -243,6 +299,33 @@ impl In<'_> {
         let flat = self.f64s(n.checked_mul(D).ok_or("size overflow")?)?;
         Ok(flat.chunks_exact(D).map(Vector::from_slice).collect())
     }
+    fn built_at<const D: usize>(&mut self, nf: usize, nb: usize) -> Result<BuiltAt<D>, String> {
+        let bytes = self.take(nf.checked_mul(4 * D).ok_or("size overflow")?)?;
+        let x = bytes
+            .chunks_exact(4 * D)
+            .map(|c| {
+                Vector(std::array::from_fn(|k| {
+                    f32::from_bits(u32::from_le_bytes(
+                        c[4 * k..4 * k + 4].try_into().expect("4 bytes"),
+                    ))
+                }))
+            })
+            .collect();
+        let wall_x = self.vecs(nb)?;
+        let origin = Vector::from_slice(&self.f64s(D)?);
+        let mut dims = [0; D];
+        for n in &mut dims {
+            *n = usize::try_from(self.u64()?).map_err(|_| "grid size overflow")?;
+        }
+        let slack = self.f64s(1)?[0];
+        Ok(BuiltAt {
+            x,
+            origin,
+            dims,
+            slack,
+            wall_x,
+        })
+    }
 }
 
 /// Reads only the metadata (to know the dimension before decoding the rest).
@@ -270,6 +353,12 @@ pub fn decode<const D: usize>(bytes: &[u8]) -> Result<(Meta, Scalars, State<D>),
     let meta = decode_meta(bytes)?;
     if meta.dimension != D {
         return Err(format!("a {}-D checkpoint read as {D}-D", meta.dimension));
+    }
+    if meta.version > VERSION {
+        return Err(format!(
+            "format version {} is newer than this build of rdsph reads ({VERSION})",
+            meta.version
+        ));
     }
     let mut r = In { b: bytes, at: 8 };
     let n = r.u64()? as usize;
@@ -310,10 +399,10 @@ pub fn decode<const D: usize>(bytes: &[u8]) -> Result<(Meta, Scalars, State<D>),
         bnormal: r.vecs(nb)?,
         bv: r.vecs(nb)?,
         ba: r.vecs(nb)?,
-        lists: if meta.lists {
-            Some((r.vecs(nf)?, r.vecs(nb)?))
-        } else {
-            None
+        lists: match (meta.lists, meta.version) {
+            (false, _) => None,
+            (true, ..=2) => Some(Lists::Exact(r.vecs(nf)?, r.vecs(nb)?)),
+            (true, _) => Some(Lists::Stored(r.built_at(nf, nb)?)),
         },
     };
     if r.at != bytes.len() - 8 {
@@ -362,7 +451,7 @@ mod tests {
             })
             .collect();
         let meta = Meta {
-            version: 2,
+            version: 3,
             dimension: 2,
             case: "name = \"x\"\n".into(),
             file: "x.toml".into(),
@@ -384,10 +473,13 @@ mod tests {
             bnormal: vec![Vector([0.0, 1.0]); 2],
             bv: vec![Vector::zero(); 2],
             ba: vec![Vector([-9.81, 0.1 / 3.0]); 2],
-            lists: Some((
-                (0..5).map(|k| Vector([k as Real / 3.0, 1e-300])).collect(),
-                vec![Vector([0.1, 0.2 + 1e-17]), Vector([0.3, 0.4])],
-            )),
+            lists: Some(Lists::Stored(BuiltAt {
+                x: (0..5).map(|k| Vector([k as f32 / 3.0, 1e-38])).collect(),
+                origin: Vector([-0.1, 1e-300]),
+                dims: [17, 3],
+                slack: 1.0 / 3.0 * 1e-8,
+                wall_x: vec![Vector([0.1, 0.2 + 1e-17]), Vector([0.3, 0.4])],
+            })),
         };
         (
             meta,
@@ -414,6 +506,22 @@ mod tests {
         assert_eq!(s.lists, s2.lists);
         // the same state encodes to the same bytes
         assert_eq!(bytes, encode(&m2, &sc2, &s2.view()));
+    }
+
+    /// A version 2 checkpoint (the lists' positions in `f64`) reads back as such.
+    #[test]
+    fn version_2_lists_round_trip() {
+        let (mut m, sc, mut s) = sample();
+        m.version = 2;
+        s.lists = Some(Lists::Exact(
+            (0..5).map(|k| Vector([k as Real / 3.0, 1e-300])).collect(),
+            vec![Vector([0.1, 0.2 + 1e-17]), Vector([0.3, 0.4])],
+        ));
+        let bytes = encode(&m, &sc, &s.view());
+        let (m2, _, s2) = decode::<2>(&bytes).unwrap();
+        assert_eq!(m, m2);
+        assert_eq!(s.lists, s2.lists);
+        assert_eq!(bytes, encode(&m2, &sc, &s2.view()));
     }
 
     /// A checkpoint without the lists' positions (version 1, before Verlet lists) reads

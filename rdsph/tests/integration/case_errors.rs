@@ -737,6 +737,12 @@ fn too_large_neighbour_grids() {
         "domain",
         "the neighbour grid over the domain needs about",
     );
+    // a long, thin domain within the cell budget, but too long for the lists' f32 offsets
+    let e = fail(
+        &edit("max = [1.1, 1.0]", "max = [1e6, 1.0]"),
+        &["limits.max_grid_cells=1e300"],
+    );
+    check(&e, FILE, "domain", "axis 0 of the domain spans");
     let far = "\n[[wall]]\npolyline = [[1e5, 1e5], [1e5, 2e5]]\nfluid_side = \"left\"\n";
     let e = fail(&format!("{BASE}{far}"), &[]);
     check(
