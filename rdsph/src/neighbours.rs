@@ -333,6 +333,21 @@ impl<const D: usize> BuiltAt<D> {
     }
 }
 
+/// `sqrt(max_i d2(a_i, b_i))` over two slices of the same length, in parallel: a zip that
+/// the compiler vectorises (the lists' displacement test runs at every evaluation).
+fn largest_distance<A: Sync, B: Sync>(
+    a: &[A],
+    b: &[B],
+    d2: impl Fn(&A, &B) -> Real + Sync + Send,
+) -> Real {
+    a.par_iter()
+        .zip(b)
+        .with_min_len(4096)
+        .map(|(a, b)| d2(a, b))
+        .reduce(|| 0.0, Real::max)
+        .sqrt()
+}
+
 /// `origin + offset` in `f64`.
 #[inline(always)]
 fn widen<const D: usize>(origin: &Vector<D>, offset: &Vector<D, f32>) -> Vector<D> {
@@ -409,13 +424,7 @@ impl<const D: usize> NeighbourList<D> {
         b.x.clear();
         b.x.par_extend(fluid.par_iter().map(|x| fluid_grid.offset_of(x)));
         let origin = b.origin;
-        b.slack = fluid
-            .par_iter()
-            .zip(&b.x)
-            .with_min_len(4096)
-            .map(|(x, o)| (*x - widen(&origin, o)).norm2())
-            .reduce(|| 0.0, Real::max)
-            .sqrt();
+        b.slack = largest_distance(fluid, &b.x, |x, o| (*x - widen(&origin, o)).norm2());
         b.wall_x.clear();
         b.wall_x.extend_from_slice(wall);
     }
@@ -433,16 +442,9 @@ impl<const D: usize> NeighbourList<D> {
         if fluid.len() != b.x.len() || wall.len() != b.wall_x.len() || skin <= 0.0 {
             return false;
         }
-        let largest = |d2: &(dyn Fn(usize) -> Real + Sync), n: usize| {
-            (0..n)
-                .into_par_iter()
-                .with_min_len(4096)
-                .map(d2)
-                .reduce(|| 0.0, Real::max)
-                .sqrt()
-        };
-        let d_f = largest(&|i| (fluid[i] - b.position(i)).norm2(), fluid.len()) + b.slack;
-        let d_w = largest(&|w| (wall[w] - b.wall_x[w]).norm2(), wall.len());
+        let origin = b.origin;
+        let d_f = largest_distance(fluid, &b.x, |x, o| (*x - widen(&origin, o)).norm2()) + b.slack;
+        let d_w = largest_distance(wall, &b.wall_x, |x, then| (*x - *then).norm2());
         let budget = skin * (1.0 - 1e-9);
         2.0 * d_f < budget && d_f + d_w < budget
     }
