@@ -1268,38 +1268,35 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
         // checkpoint) the next evaluation builds new lists
         let cell = sim.cell();
         let (nf, nb) = (sim.fluid.len(), sim.boundary.len());
-        match st.lists {
+        let restored = match st.lists {
             Some(ckpt::Lists::Stored(b)) if b.x.len() == nf && b.wall_x.len() == nb => {
                 let x = b.positions();
-                sim.fluid_grid = CellGrid::build_in(&x, cell, b.origin, b.dims);
+                let grid = CellGrid::build_in(&x, cell, b.origin, b.dims);
                 let wall_grid = CellGrid::build(&b.wall_x, cell);
-                let list = NeighbourList::restore(CHUNK, &b, &x, &sim.fluid_grid, &wall_grid, cell);
-                match list {
-                    Some(list) => {
-                        sim.list = list;
-                        sim.list_grid = true;
-                    }
-                    None => {
-                        sim.fluid_grid = CellGrid::build(&sim.fluid.x, cell);
-                        sim.list_grid = false;
-                    }
-                }
+                NeighbourList::restore(CHUNK, &b, &x, &grid, &wall_grid, cell).map(|l| (l, grid))
             }
             Some(ckpt::Lists::Exact(x, bx)) if x.len() == nf && bx.len() == nb => {
-                sim.fluid_grid = CellGrid::build(&x, cell);
+                let grid = CellGrid::build(&x, cell);
                 let nb = Neighbourhood {
                     fluid_x: &x,
-                    fluid_grid: &sim.fluid_grid,
+                    fluid_grid: &grid,
                     wall_x: &bx,
                     wall_grid: &CellGrid::build(&bx, cell),
                     ..sim.neighbourhood()
                 };
                 let mut list = NeighbourList::default();
                 nb.list_into(&mut list);
+                Some((list, grid))
+            }
+            _ => None,
+        };
+        match restored {
+            Some((list, grid)) => {
                 sim.list = list;
+                sim.fluid_grid = grid;
                 sim.list_grid = true;
             }
-            _ => {
+            None => {
                 sim.fluid_grid = CellGrid::build(&sim.fluid.x, cell);
                 sim.list_grid = false;
             }
