@@ -98,11 +98,10 @@ impl<const D: usize> Kernel<D> for WendlandC2<D> {
     #[inline(always)]
     fn w_and_dw_over_r<T: Scalar>(&self, r: T) -> (T, T) {
         let q = r * T::splat(self.inv_h);
-        let t = T::splat(1.0) - T::splat(0.5) * q;
+        let t = q.mul_add(T::splat(-0.5), T::splat(1.0));
         let t3 = t * t * t;
-        let w = T::splat(self.alpha) * t3 * t * (T::splat(2.0) * q + T::splat(1.0));
-        let inv_h = T::splat(self.inv_h);
-        let dw = T::splat(-5.0 * self.alpha) * t3 * inv_h * inv_h;
+        let w = T::splat(self.alpha) * t3 * t * q.mul_add(T::splat(2.0), T::splat(1.0));
+        let dw = T::splat(-5.0 * self.alpha * self.inv_h * self.inv_h) * t3;
         let two = T::splat(2.0);
         (
             T::select_lt(q, two, w, T::ZERO),

@@ -42,9 +42,9 @@ impl<const D: usize, T: Scalar> Vector<D, T> {
     /// Dot product.
     #[inline(always)]
     pub fn dot(&self, o: &Self) -> T {
-        let mut s = T::ZERO;
-        for k in 0..D {
-            s += self.0[k] * o.0[k];
+        let mut s = self.0[0] * o.0[0];
+        for k in 1..D {
+            s = self.0[k].mul_add(o.0[k], s);
         }
         s
     }
@@ -243,6 +243,17 @@ pub trait Scalar:
     /// Sets lane `k` to `v` (rounded to the lane type), to fix up some lanes one by one (a
     /// rare branch of a pair function).
     fn set(&mut self, k: usize, v: Real);
+    /// `self * a + b`. Fused (one rounding, one instruction) where the build has FMA
+    /// (x86-64 with AVX and FMA, as `target-cpu=native` gives on any CPU since 2013), for
+    /// `Real` and the lanes alike, so that the one-pair and the lane forms of a pair
+    /// function stay bitwise equal; elsewhere the plain product and sum. Builds with and
+    /// without FMA therefore differ at round-off. Used where it keeps a pair function's
+    /// symmetry exact: in dot products (`(-a) . b = -(a . b)` bitwise either way) and in
+    /// terms whose operands are the same seen from `i` or `j`.
+    #[inline(always)]
+    fn mul_add(self, a: Self, b: Self) -> Self {
+        self * a + b
+    }
 }
 
 impl Scalar for Real {
@@ -296,6 +307,12 @@ impl Scalar for Real {
     #[inline(always)]
     fn set(&mut self, _k: usize, v: Real) {
         *self = v;
+    }
+    // the condition of the `Lanes` form, so that both fuse or neither does
+    #[cfg(all(target_arch = "x86_64", target_feature = "avx", target_feature = "fma"))]
+    #[inline(always)]
+    fn mul_add(self, a: Self, b: Self) -> Self {
+        Real::mul_add(self, a, b)
     }
 }
 
@@ -373,6 +390,11 @@ mod lane_ops {
     #[inline(always)]
     pub fn splat(x: Real) -> Lanes {
         l(unsafe { _mm256_set1_pd(x) })
+    }
+    #[cfg(target_feature = "fma")]
+    #[inline(always)]
+    pub fn mul_add(a: Lanes, b: Lanes, c: Lanes) -> Lanes {
+        l(unsafe { _mm256_fmadd_pd(v(a), v(b), v(c)) })
     }
 }
 
@@ -498,6 +520,11 @@ impl Scalar for Lanes {
     #[inline(always)]
     fn set(&mut self, k: usize, v: Real) {
         self.0[k] = v;
+    }
+    #[cfg(all(target_arch = "x86_64", target_feature = "avx", target_feature = "fma"))]
+    #[inline(always)]
+    fn mul_add(self, a: Self, b: Self) -> Self {
+        lane_ops::mul_add(self, a, b)
     }
 }
 
@@ -746,6 +773,32 @@ impl<const D: usize> Mul for Matrix<D> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `mul_add` of lanes is lane by lane that of `Real`, and both round once where the
+    /// build fuses (`(1 + e)(1 - e) - 1 = -e^2` exactly, which the unfused form rounds to
+    /// zero) and twice where it does not.
+    #[test]
+    fn mul_add_is_the_same_in_lanes_and_fuses_with_fma() {
+        let e = (2.0 as Real).powi(-30);
+        let (a, b, c) = (1.0 + e, 1.0 - e, -1.0);
+        let fused = cfg!(all(
+            target_arch = "x86_64",
+            target_feature = "avx",
+            target_feature = "fma"
+        ));
+        let want = if fused { -e * e } else { 0.0 };
+        assert_eq!(Scalar::mul_add(a, b, c), want);
+        let lanes = |x: Real| Lanes::from_fn(|k| x * (k + 1) as Real);
+        let got = lanes(a).mul_add(lanes(b), lanes(c));
+        for k in 0..LANES {
+            let s = (k + 1) as Real;
+            assert_eq!(got.0[k], Scalar::mul_add(a * s, b * s, c * s));
+        }
+        assert_eq!(
+            Vector([a, 3.0]).dot(&Vector([b, 0.5])),
+            Scalar::mul_add(3.0, 0.5, a * b)
+        );
+    }
 
     #[test]
     fn inverse_times_matrix_is_identity_2d_3d() {

@@ -180,6 +180,11 @@ mod ops {
     pub fn splat(x: f32) -> Lanes32 {
         l(unsafe { _mm256_set1_ps(x) })
     }
+    #[cfg(target_feature = "fma")]
+    #[inline(always)]
+    pub fn mul_add(a: Lanes32, b: Lanes32, c: Lanes32) -> Lanes32 {
+        l(unsafe { _mm256_fmadd_ps(v(a), v(b), v(c)) })
+    }
     /// Lanes 0..4 from `lo`, 4..8 from `hi`, each rounded to nearest (`as f32`).
     #[inline(always)]
     pub fn from_halves(lo: Lanes, hi: Lanes) -> Lanes32 {
@@ -344,6 +349,11 @@ impl Scalar for Lanes32 {
     #[inline(always)]
     fn set(&mut self, k: usize, v: Real) {
         self.0[k] = v as f32;
+    }
+    #[cfg(all(target_arch = "x86_64", target_feature = "avx", target_feature = "fma"))]
+    #[inline(always)]
+    fn mul_add(self, a: Self, b: Self) -> Self {
+        ops::mul_add(self, a, b)
     }
 }
 

@@ -84,7 +84,7 @@ pub fn pair_terms<const D: usize, T: Scalar>(
     let xdotgrad = pair.dw * r2;
     // the three reciprocals of the pair, 1/(r^2 + 0.01 h^2), 1/(rho_i rho_j) and
     // 1/(rho_i + rho_j), from a single division
-    let r2e = r2 + T::splat(0.01 * h * h);
+    let r2e = pair.r.mul_add(pair.r, T::splat(0.01 * h * h));
     let rr = si.rho * sj.rho;
     let rsum = si.rho + sj.rho;
     let inv_all = T::splat(1.0) / (r2e * rr * rsum);
@@ -100,12 +100,13 @@ pub fn pair_terms<const D: usize, T: Scalar>(
             drho_ij -= phys.eos.density_excess(dp);
         }
         let vol_j = sj.m * si.rho * inv_rr; // m_j / rho_j
-        drho += T::splat(2.0 * par.delta * h * c0) * vol_j * drho_ij * xdotgrad * inv_r2e;
+        drho = (T::splat(2.0 * par.delta * h * c0) * vol_j * drho_ij * xdotgrad)
+            .mul_add(inv_r2e, drho);
     }
     // momentum: symmetric pressure term plus artificial viscosity for approaching pairs
     // (mu = 0 for receding ones; written without a branch, which mispredicted)
     let mu = T::splat(h) * vdotx.min(T::ZERO) * inv_r2e;
-    let coef = (si.p + sj.p) * inv_rr - T::splat(2.0 * par.alpha * c0) * mu * inv_rsum;
+    let coef = (T::splat(-2.0 * par.alpha * c0) * mu).mul_add(inv_rsum, (si.p + sj.p) * inv_rr);
     let mut acc = pair.grad * (-sj.m * coef);
     if phys.viscosity > 0.0 {
         acc += viscous_acceleration(si, sj, pair, phys);
