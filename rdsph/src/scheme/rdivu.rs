@@ -112,31 +112,44 @@ pub fn first_order_sides<const D: usize, T: Scalar>(
     )
 }
 
+/// The unit vector `e = x_ji / r` from `i` to `j` (`x_ji = x_j - x_i`, `r = |x_ji|`), by
+/// one division and a product per component.
+#[inline(always)]
+pub fn unit<const D: usize, T: Scalar>(x_ji: &Vector<D, T>, r: T) -> Vector<D, T> {
+    *x_ji * (T::splat(1.0) / r)
+}
+
 /// Left and right Riemann states of a fluid pair by MUSCL reconstruction (SCHEME.md
-/// section 5) of `p` and `u . e` from the corrected gradients `gi`, `gj`; `x_ji = x_j - x_i`
-/// (m). Densities are the inverse EOS of the reconstructed pressures.
+/// section 5) of `p` and `u . e` from the corrected gradients `gi`, `gj`;
+/// `x_ji = x_j - x_i` (m) and `r = |x_ji|` (m). Densities are the inverse EOS of the
+/// reconstructed pressures. Returns the states and `e = x_ji / r`, which shares its
+/// division with the EOS's `1/(p_i + B)` and `1/(p_j + B)`: one division of the product
+/// `r (p_i + B)(p_j + B)`, the same seen from `i` or `j`, so that the pair seen from `j`
+/// still gives `-e` and the swapped states bitwise.
 #[inline(always)]
 pub fn muscl_sides<const D: usize, T: Scalar>(
     si: &PairState<D, T>,
     sj: &PairState<D, T>,
     gi: &Slopes<D, T>,
     gj: &Slopes<D, T>,
-    e: &Vector<D, T>,
     x_ji: &Vector<D, T>,
+    r: T,
     eos: &Tait,
-) -> (Side<T>, Side<T>) {
+) -> ((Side<T>, Side<T>), Vector<D, T>) {
+    let (b_i, b_j) = (si.p + T::splat(eos.b), sj.p + T::splat(eos.b));
+    let b_ij = b_i * b_j;
+    let inv_all = T::splat(1.0) / (r * b_ij);
+    let e = *x_ji * (b_ij * inv_all);
+    let inv = r * inv_all; // 1/((p_i + B)(p_j + B))
     let (p_l, p_r) = reconstruct(si.p, sj.p, &gi.p, &gj.p, x_ji);
     let (u_l, u_r) = reconstruct(
-        si.v.dot(e),
-        sj.v.dot(e),
-        &normal_velocity_gradient(&gi.u, e),
-        &normal_velocity_gradient(&gj.u, e),
+        si.v.dot(&e),
+        sj.v.dot(&e),
+        &normal_velocity_gradient(&gi.u, &e),
+        &normal_velocity_gradient(&gj.u, &e),
         x_ji,
     );
-    // 1/(p_i + B) and 1/(p_j + B) from one (pair-symmetric) division
-    let (b_i, b_j) = (si.p + T::splat(eos.b), sj.p + T::splat(eos.b));
-    let inv = T::splat(1.0) / (b_i * b_j);
-    (
+    let sides = (
         Side {
             rho: eos.density_from_inv(si.rho, si.p, p_l, b_j * inv),
             p: p_l,
@@ -147,7 +160,8 @@ pub fn muscl_sides<const D: usize, T: Scalar>(
             p: p_r,
             u: u_r,
         },
-    )
+    );
+    (sides, e)
 }
 
 /// Contributions of one pair (or, `T = Lanes`, of several) to particle `i`'s sums.
@@ -277,24 +291,19 @@ impl<const D: usize, S: Stored> Forces<'_, D, S> {
         // `r` is never below 1e-30 m in a listed pair the double lanes see (they drop
         // `r = 0`), so the guard changes no bit there; the `f32` lanes get every listed
         // pair, and a coincident one must give zero terms, not `0/0`
-        let e = x_ji / pair.r.max(T::splat(1e-30));
-        let (sides, dp_eq) = match (self.gradients, gi) {
-            (Some(g), Some(gi)) => (
-                muscl_sides(
-                    si,
-                    &sj,
-                    gi,
-                    &Slopes::of_particles(g, js),
-                    &e,
-                    &x_ji,
-                    &self.phys.eos,
-                ),
-                T::ZERO,
-            ),
-            _ => (
-                first_order_sides(si, &sj, &e),
-                T::splat(self.phys.eos.rho0) * Vector::lift(&self.phys.gravity).dot(&x_ji),
-            ),
+        let r = pair.r.max(T::splat(1e-30));
+        let (sides, dp_eq, e) = match (self.gradients, gi) {
+            (Some(g), Some(gi)) => {
+                let gj = Slopes::of_particles(g, js);
+                let (sides, e) = muscl_sides(si, &sj, gi, &gj, &x_ji, r, &self.phys.eos);
+                (sides, T::ZERO, e)
+            }
+            _ => {
+                let e = unit(&x_ji, r);
+                let g = Vector::lift(&self.phys.gravity);
+                let dp_eq = T::splat(self.phys.eos.rho0) * g.dot(&x_ji);
+                (first_order_sides(si, &sj, &e), dp_eq, e)
+            }
         };
         pair_terms(
             si,
@@ -344,26 +353,19 @@ impl<const D: usize, S: Stored> Interaction<D> for Forces<'_, D, S> {
         let sj = PairState::of_fluid(self.fluid, j);
         // e = (x_j - x_i)/r = -x_ij/r
         let x_ji = -pair.xij;
-        let e = x_ji / pair.r;
         // MUSCL reconstructs a hydrostatic pressure exactly to the midpoint; first-order
         // states differ by the hydrostatic head rho0 g . (x_j - x_i)
-        let (sides, dp_eq) = match self.gradients {
-            Some(g) => (
-                muscl_sides(
-                    &si,
-                    &sj,
-                    &g[i].real(),
-                    &g[j].real(),
-                    &e,
-                    &x_ji,
-                    &self.phys.eos,
-                ),
-                0.0,
-            ),
-            None => (
-                first_order_sides(&si, &sj, &e),
-                self.phys.eos.rho0 * self.phys.gravity.dot(&x_ji),
-            ),
+        let (sides, dp_eq, e) = match self.gradients {
+            Some(g) => {
+                let (gi, gj) = (g[i].real(), g[j].real());
+                let (sides, e) = muscl_sides(&si, &sj, &gi, &gj, &x_ji, pair.r, &self.phys.eos);
+                (sides, 0.0, e)
+            }
+            None => {
+                let e = unit(&x_ji, pair.r);
+                let dp_eq = self.phys.eos.rho0 * self.phys.gravity.dot(&x_ji);
+                (first_order_sides(&si, &sj, &e), dp_eq, e)
+            }
         };
         let t = self.terms(&si, &sj, sides, dp_eq, &e, pair);
         acc.sums.add_fluid(t.acc, t.div);
@@ -405,7 +407,7 @@ impl<const D: usize, S: Stored> Interaction<D> for Forces<'_, D, S> {
     fn wall(&self, i: usize, w: usize, pair: &Pair<D>, acc: &mut Sums<D>) {
         let si = acc.si;
         let sw = mirror(&si, &self.fluid.x[i], self.boundary, w, self.phys);
-        let e = -pair.xij / pair.r;
+        let e = unit(&-pair.xij, pair.r);
         // no reconstruction across walls: first-order mirrored states, whose pressure
         // differs from the particle's by the hydrostatic correction alone
         let dp_eq = sw.p - si.p;
@@ -489,9 +491,8 @@ mod tests {
         phys: &Physics<2>,
     ) -> ((Real, Real), PairTerms<2>) {
         let x_ji = -pair.xij;
-        let e = x_ji / pair.r;
         let (ga, gb) = (Slopes::of(ga), Slopes::of(gb));
-        let (l, r) = muscl_sides(sa, sb, &ga, &gb, &e, &x_ji, &phys.eos);
+        let ((l, r), e) = muscl_sides(sa, sb, &ga, &gb, &x_ji, pair.r, &phys.eos);
         let t = pair_terms(sa, sb, &l, &r, 0.0, &e, pair, beta, true, phys);
         (star(&l, &r, phys.eos.c0, beta), t)
     }
