@@ -572,6 +572,36 @@ impl<const N: usize> Partials<N> {
         }
     }
 
+    /// [`Partials::add_one`] of the terms `a[q] * b`, each product added in one fused
+    /// multiply-add ([`Scalar::mul_add`]).
+    #[inline(always)]
+    pub fn mul_add_one(&mut self, m: usize, a: [Real; N], b: Real) {
+        let k = m % LANES;
+        for (s, a) in self.0.iter_mut().zip(a) {
+            s.0[k] = Scalar::mul_add(a, b, s.0[k]);
+        }
+    }
+
+    /// [`Partials::add_lanes`] of the terms `a[q] * b`, as [`Partials::mul_add_one`] does
+    /// for each lane: bitwise the same sums. The lanes from `n` on add `a[q] * 0` (their
+    /// `a` repeat a real neighbour's, so they are finite), which changes no bit.
+    #[inline(always)]
+    pub fn mul_add_lanes(&mut self, a: [Lanes; N], b: Lanes, n: usize) {
+        let b = if n == LANES {
+            b
+        } else {
+            Lanes::select_lt(
+                Lanes([0.0, 1.0, 2.0, 3.0]),
+                Lanes::splat(n as Real),
+                b,
+                Lanes::ZERO,
+            )
+        };
+        for (s, a) in self.0.iter_mut().zip(a) {
+            *s = a.mul_add(b, *s);
+        }
+    }
+
     /// `((l0 + l1) + l2) + l3` of each quantity.
     #[inline(always)]
     pub fn total(&self) -> [Real; N] {

@@ -168,61 +168,67 @@ pub struct GradAcc<const D: usize> {
     walls: (Matrix<D>, Vector<D>, Matrix<D>),
 }
 
-/// What one pair (or, `T = Lanes`, several) adds to the sums, with `g = V_j grad_i W_ij`:
-/// the rows of `g (x) (x_j - x_i)`, `g (p_j - p_i)` and the rows of `(u_j - u_i) (x) g`.
-type PairSums<const D: usize, T> = ([Vector<D, T>; D], Vector<D, T>, [Vector<D, T>; D]);
+/// The factors of what one pair (or, `T = Lanes`, several) adds to the sums, with
+/// `g = V_j grad_i W_ij`: `M` gets the rows `g_a (x_j - x_i)`, the pressure gradient
+/// `g (p_j - p_i)` and the velocity gradient the rows `g (u_j - u_i)_a`, each product
+/// added by a fused multiply-add ([`crate::math::Scalar::mul_add`]).
+#[derive(Clone, Copy, Debug)]
+struct PairFactors<const D: usize, T> {
+    g: Vector<D, T>,
+    x_ji: Vector<D, T>,
+    dp: T,
+    du: Vector<D, T>,
+}
 
 #[inline(always)]
-fn pair_sums<const D: usize, T: Scalar>(
+fn pair_factors<const D: usize, T: Scalar>(
     si: &PairState<D, T>,
     sj: &PairState<D, T>,
     pair: &Pair<D, T>,
-) -> PairSums<D, T> {
-    let g = pair.grad * (sj.m / sj.rho);
-    // (x_j - x_i) = -x_ij
-    let x_ji = -pair.xij;
-    let du = sj.v - si.v;
-    (
-        std::array::from_fn(|a| x_ji * g[a]),
-        g * (sj.p - si.p),
-        std::array::from_fn(|a| g * du[a]),
-    )
+) -> PairFactors<D, T> {
+    PairFactors {
+        g: pair.grad * (sj.m / sj.rho),
+        // (x_j - x_i) = -x_ij
+        x_ji: -pair.xij,
+        dp: sj.p - si.p,
+        du: sj.v - si.v,
+    }
 }
 
 impl<const D: usize> GradAcc<D> {
-    /// Adds the sums of the next fluid neighbour.
+    /// Adds the terms of the next fluid neighbour.
     #[inline(always)]
-    fn add_one(&mut self, s: &PairSums<D, Real>) {
+    fn add_one(&mut self, f: &PairFactors<D, Real>) {
         for a in 0..D {
-            self.m[a].add_one(self.count, s.0[a].0);
-            self.u[a].add_one(self.count, s.2[a].0);
+            self.m[a].mul_add_one(self.count, f.x_ji.0, f.g[a]);
+            self.u[a].mul_add_one(self.count, f.g.0, f.du[a]);
         }
-        self.p.add_one(self.count, s.1 .0);
+        self.p.mul_add_one(self.count, f.g.0, f.dp);
         self.count += 1;
     }
 
-    /// Adds the sums of the next `n` fluid neighbours, one per lane.
+    /// Adds the terms of the next `n` fluid neighbours, one per lane.
     #[inline(always)]
-    fn add_lanes(&mut self, s: &PairSums<D, Lanes>, n: usize) {
+    fn add_lanes(&mut self, f: &PairFactors<D, Lanes>, n: usize) {
         debug_assert_eq!(self.count % LANES, 0, "groups start at a multiple of LANES");
         for a in 0..D {
-            self.m[a].add_lanes(s.0[a].0, n);
-            self.u[a].add_lanes(s.2[a].0, n);
+            self.m[a].mul_add_lanes(f.x_ji.0, f.g[a], n);
+            self.u[a].mul_add_lanes(f.g.0, f.du[a], n);
         }
-        self.p.add_lanes(s.1 .0, n);
+        self.p.mul_add_lanes(f.g.0, f.dp, n);
         self.count += n;
     }
 
-    /// Adds the sums of a wall neighbour.
+    /// Adds the terms of a wall neighbour.
     #[inline(always)]
-    fn add_wall(&mut self, s: &PairSums<D, Real>) {
+    fn add_wall(&mut self, f: &PairFactors<D, Real>) {
         let (m, p, u) = &mut self.walls;
         for a in 0..D {
             for b in 0..D {
-                m.0[a][b] += s.0[a][b];
-                u.0[a][b] += s.2[a][b];
+                m.0[a][b] = Scalar::mul_add(f.x_ji[b], f.g[a], m.0[a][b]);
+                u.0[a][b] = Scalar::mul_add(f.g[b], f.du[a], u.0[a][b]);
             }
-            p[a] += s.1[a];
+            p[a] = Scalar::mul_add(f.g[a], f.dp, p[a]);
         }
     }
 
@@ -262,7 +268,7 @@ impl<const D: usize, O: From<Gradients<D>> + Send> Interaction<D> for GradientSw
     #[inline(always)]
     fn fluid(&self, _i: usize, j: usize, pair: &Pair<D>, acc: &mut GradAcc<D>) {
         let sj = PairState::of_fluid(self.fluid, j);
-        acc.add_one(&pair_sums(&acc.si, &sj, pair));
+        acc.add_one(&pair_factors(&acc.si, &sj, pair));
     }
     const LANES: bool = true;
     /// [`Interaction::fluid`] for `LANES` neighbours at once, added to the same partial
@@ -277,12 +283,12 @@ impl<const D: usize, O: From<Gradients<D>> + Send> Interaction<D> for GradientSw
         acc: &mut GradAcc<D>,
     ) {
         let sj = PairState::of_fluids(self.fluid, js, false);
-        acc.add_lanes(&pair_sums(&acc.si_lanes, &sj, pair), n);
+        acc.add_lanes(&pair_factors(&acc.si_lanes, &sj, pair), n);
     }
     #[inline(always)]
     fn wall(&self, i: usize, w: usize, pair: &Pair<D>, acc: &mut GradAcc<D>) {
         let sw = mirror(&acc.si, &self.fluid.x[i], self.boundary, w, self.phys);
-        acc.add_wall(&pair_sums(&acc.si, &sw, pair));
+        acc.add_wall(&pair_factors(&acc.si, &sw, pair));
     }
     // kept out of line: inlined into the pair loop it made the whole sweep 13 % slower
     #[inline(never)]
