@@ -528,6 +528,22 @@ impl Scalar for Lanes {
     }
 }
 
+/// `t` in its first `n` lanes and zero in the others (`1 <= n <= LANES`): the real lanes of
+/// a driver's group, whose last group may be partial.
+#[inline(always)]
+fn first_lanes(t: Lanes, n: usize) -> Lanes {
+    if n == LANES {
+        t
+    } else {
+        Lanes::select_lt(
+            Lanes([0.0, 1.0, 2.0, 3.0]),
+            Lanes::splat(n as Real),
+            t,
+            Lanes::ZERO,
+        )
+    }
+}
+
 /// Interleaved partial sums of `N` quantities over a particle's fluid neighbours: the term of
 /// the `m`-th neighbour goes into lane `m % LANES` of each partial sum, and the total of a
 /// quantity is `((l0 + l1) + l2) + l3`. The one-pair path adds each term into its lane
@@ -559,16 +575,8 @@ impl<const N: usize> Partials<N> {
     /// it changes no bit).
     #[inline(always)]
     pub fn add_lanes(&mut self, t: [Lanes; N], n: usize) {
-        if n == LANES {
-            for (s, t) in self.0.iter_mut().zip(t) {
-                *s += t;
-            }
-        } else {
-            let lane = Lanes([0.0, 1.0, 2.0, 3.0]);
-            let n = Lanes::splat(n as Real);
-            for (s, t) in self.0.iter_mut().zip(t) {
-                *s += Lanes::select_lt(lane, n, t, Lanes::ZERO);
-            }
+        for (s, t) in self.0.iter_mut().zip(t) {
+            *s += first_lanes(t, n);
         }
     }
 
@@ -587,16 +595,7 @@ impl<const N: usize> Partials<N> {
     /// `a` repeat a real neighbour's, so they are finite), which changes no bit.
     #[inline(always)]
     pub fn mul_add_lanes(&mut self, a: [Lanes; N], b: Lanes, n: usize) {
-        let b = if n == LANES {
-            b
-        } else {
-            Lanes::select_lt(
-                Lanes([0.0, 1.0, 2.0, 3.0]),
-                Lanes::splat(n as Real),
-                b,
-                Lanes::ZERO,
-            )
-        };
+        let b = first_lanes(b, n);
         for (s, a) in self.0.iter_mut().zip(a) {
             *s = a.mul_add(b, *s);
         }
