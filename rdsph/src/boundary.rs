@@ -23,7 +23,7 @@
 //! Both are exact where the hydrostatic wall pressure is positive below the particle.
 //! Every scheme (classical, Riemann) and moving bodies share this one function.
 
-use crate::math::{Lane, Real, Vector};
+use crate::math::{gather, Lane, Real, Vector};
 use crate::particles::{Boundary, Fluid, Slip};
 use crate::scheme::Physics;
 use serde::{Deserialize, Serialize};
@@ -101,8 +101,10 @@ impl<const D: usize, T: Lane> PairState<D, T> {
             assert!(j < n, "neighbour index out of range");
             j
         });
+        let mut vj = Vector([T::ZERO; D]);
+        gather::records(v, &js, &mut vj.0, |_, x| x);
         Self {
-            v: Vector(std::array::from_fn(|c| T::from_fn(|k| v[js[k]][c]))),
+            v: vj,
             rho: T::from_fn(|k| rho[js[k]]),
             p: T::from_fn(|k| p[js[k]]),
             m: T::from_fn(|k| m[js[k]]),

@@ -5,6 +5,7 @@
 
 use std::ops::{Add, AddAssign, Div, Index, IndexMut, Mul, Neg, Sub, SubAssign};
 
+pub mod gather;
 mod mixed;
 pub use mixed::{Lane, Lanes32, Stored, LANES32};
 
@@ -15,6 +16,7 @@ pub type Real = f64;
 /// functions, which also compute on [`Lanes`]: several pairs at once, with the same
 /// operations in the same order lane by lane.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(transparent)]
 pub struct Vector<const D: usize, T = Real>(pub [T; D]);
 
 impl<const D: usize, T: Scalar> Default for Vector<D, T> {

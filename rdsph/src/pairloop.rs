@@ -24,7 +24,7 @@
 //! mixed sweep is tested against.
 
 use crate::kernel::Kernel;
-use crate::math::{Lane, Lanes, Lanes32, Real, Scalar, Vector, LANES, LANES32};
+use crate::math::{gather, Lane, Lanes, Lanes32, Real, Scalar, Vector, LANES, LANES32};
 use crate::neighbours::{CellGrid, NeighbourList};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -308,9 +308,11 @@ impl<const D: usize, K: Kernel<D>> Neighbourhood<'_, D, K> {
         xi: &Vector<D>,
         js: &[usize; W],
     ) -> Pair<D, T> {
-        let xij = Vector(std::array::from_fn(|c| {
-            T::from_fn(|k| xi[c] - self.fluid_x[js[k]][c])
-        }));
+        let mut xij = Vector([T::ZERO; D]);
+        // x_i - x_j formed in f64, then rounded to the lane type
+        gather::records(self.fluid_x, js, &mut xij.0, |c, xj| {
+            <Lanes as Scalar>::splat(xi[c]) - xj
+        });
         Pair::from_separation(&self.kernel, xij)
     }
 

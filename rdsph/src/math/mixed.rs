@@ -10,6 +10,7 @@
 //! (relative 1e-7 of the largest terms); they are still identical for any thread count,
 //! as every sum keeps its fixed order.
 
+use super::gather::{self, Record};
 use super::{Lanes, Partials, Real, Scalar, LANES};
 use std::ops::{Add, AddAssign, Div, Mul, Neg, Sub, SubAssign};
 
@@ -34,6 +35,9 @@ pub trait Lane: Scalar {
     /// out) to interleaved `f64` partial sums: neighbour `m` into lane `m % LANES`, as
     /// [`Partials::add_lanes`] does.
     fn add_to<const N: usize>(t: [Self; N], n: usize, sums: &mut Partials<N>);
+    /// Two lanes from groups of four `f64` lanes, `f(h)` for lanes `4h .. 4h + 4` of each,
+    /// rounded to the lane type (the lanes of [`crate::math::gather::records`]).
+    fn from_quads(f: impl FnMut(usize) -> (Lanes, Lanes)) -> (Self, Self);
 }
 
 impl Lane for Lanes {
@@ -48,6 +52,10 @@ impl Lane for Lanes {
     #[inline(always)]
     fn add_to<const N: usize>(t: [Self; N], n: usize, sums: &mut Partials<N>) {
         sums.add_lanes(t, n);
+    }
+    #[inline(always)]
+    fn from_quads(mut f: impl FnMut(usize) -> (Lanes, Lanes)) -> (Self, Self) {
+        f(0)
     }
 }
 
@@ -73,6 +81,12 @@ impl Lane for Lanes32 {
             sums.add_lanes(halves.map(|h| h.1), n - LANES);
         }
     }
+    #[inline(always)]
+    fn from_quads(mut f: impl FnMut(usize) -> (Lanes, Lanes)) -> (Self, Self) {
+        let (a_lo, b_lo) = f(0);
+        let (a_hi, b_hi) = f(1);
+        (ops::from_halves(a_lo, a_hi), ops::from_halves(b_lo, b_hi))
+    }
 }
 
 /// The floating-point type a per-particle field that only the pair loops read is stored
@@ -83,9 +97,10 @@ pub trait Stored: Copy + Default + Send + Sync + 'static {
     fn from_real(x: Real) -> Self;
     /// The value as `f64` (exact).
     fn real(self) -> Real;
-    /// Lanes of stored values (`f(k)` for lane `k`): the values of [`Lane::from_fn`] of
-    /// the `f64` values, without the round trip through `f64` for `f32` lanes.
-    fn lanes<T: Lane>(f: impl FnMut(usize) -> Self) -> T;
+    /// The records `js` of `rows` in lanes of `T`, `out[q]` field `q` (`W` the lane
+    /// width): [`crate::math::gather::records`] for `f64`; for `f32` lane by lane
+    /// ([`Lane::from_fn32`], no round trip through `f64`).
+    fn gather<R: Record<Self>, T: Lane, const W: usize>(rows: &[R], js: &[usize; W], out: &mut [T]);
 }
 
 impl Stored for Real {
@@ -98,8 +113,12 @@ impl Stored for Real {
         self
     }
     #[inline(always)]
-    fn lanes<T: Lane>(f: impl FnMut(usize) -> Self) -> T {
-        T::from_fn(f)
+    fn gather<R: Record<Self>, T: Lane, const W: usize>(
+        rows: &[R],
+        js: &[usize; W],
+        out: &mut [T],
+    ) {
+        gather::records(rows, js, out, |_, x| x);
     }
 }
 
@@ -113,8 +132,17 @@ impl Stored for f32 {
         self as Real
     }
     #[inline(always)]
-    fn lanes<T: Lane>(f: impl FnMut(usize) -> Self) -> T {
-        T::from_fn32(f)
+    fn gather<R: Record<Self>, T: Lane, const W: usize>(
+        rows: &[R],
+        js: &[usize; W],
+        out: &mut [T],
+    ) {
+        // each record's fields as one slice (one bounds check per record, not per field)
+        let flat = gather::fields(rows);
+        let recs: [&[f32]; W] = js.map(|j| &flat[j * R::LEN..(j + 1) * R::LEN]);
+        for (q, o) in out.iter_mut().enumerate().take(R::LEN) {
+            *o = T::from_fn32(|k| recs[k][q]);
+        }
     }
 }
 

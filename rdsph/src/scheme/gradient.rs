@@ -15,6 +15,7 @@
 
 use super::Physics;
 use crate::boundary::{mirror, PairState};
+use crate::math::gather::{self, Record};
 use crate::math::{Lane, Lanes, Matrix, Partials, Real, Scalar, Stored, Vector, LANES};
 use crate::pairloop::{Interaction, Pair};
 use crate::particles::{Boundary, Fluid};
@@ -49,11 +50,18 @@ impl<const D: usize> Gradients<D> {
 /// particle (`T = Real`, or `f32` as stored in mixed precision, see [`Stored`]) or of
 /// several in lanes (`T = Lanes`, `Lanes32`).
 #[derive(Clone, Copy, Debug)]
+#[repr(C)]
 pub struct Slopes<const D: usize, T = Real> {
     /// `grad p` (Pa/m).
     pub p: Vector<D, T>,
     /// Row `a` is `grad u_a` (1/s).
     pub u: [Vector<D, T>; D],
+}
+
+// SAFETY: `Slopes` is `repr(C)` over `Vector<D, E>` and `[Vector<D, E>; D]`, both
+// `repr(transparent)` arrays of `E`: `D + D * D` values of `E` in a row.
+unsafe impl<const D: usize, E: Copy> Record<E> for Slopes<D, E> {
+    const LEN: usize = D + D * D;
 }
 
 impl<const D: usize, S: Stored> Default for Slopes<D, S> {
@@ -103,12 +111,12 @@ impl<const D: usize, T: Lane> Slopes<D, T> {
     #[inline(always)]
     pub fn of_particles<S: Stored, const W: usize>(g: &[Slopes<D, S>], js: &[usize; W]) -> Self {
         debug_assert_eq!(W, T::WIDTH);
-        Slopes {
-            p: Vector(std::array::from_fn(|c| S::lanes(|k| g[js[k]].p[c]))),
-            u: std::array::from_fn(|a| {
-                Vector(std::array::from_fn(|c| S::lanes(|k| g[js[k]].u[a][c])))
-            }),
-        }
+        let mut out = Slopes {
+            p: Vector([T::ZERO; D]),
+            u: [Vector([T::ZERO; D]); D],
+        };
+        S::gather(g, js, gather::fields_mut(&mut out));
+        out
     }
     /// The one particle's stored slopes `s` in every lane.
     #[inline(always)]

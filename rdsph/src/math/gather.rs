@@ -1,0 +1,169 @@
+//! Gathering the neighbours' records into lanes, two fields at a time.
+//!
+//! A pair loop's lane form needs, for each field of a per-particle record (a velocity, a
+//! position, the MUSCL slopes), one lane per neighbour: a transpose of the neighbours'
+//! records. Lane by lane ([`Lane::from_fn`]) that is one scalar load and one insertion per
+//! field and neighbour. Here two adjacent fields of four records are read as four 16-byte
+//! loads and interleaved into two registers ([`pair_of_four`]): half the instructions, and
+//! bitwise the same lanes. Records of an odd number of fields read their last field lane by
+//! lane.
+
+use super::{Lane, Lanes, Real, Vector, LANES};
+
+/// A record of [`Record::LEN`] values of type `E` laid out one after the other, with
+/// nothing else in it, so that a slice of records is a slice of `E` ([`fields`]).
+///
+/// # Safety
+/// The type must be `LEN` values of `E` in a row: `repr(C)` or `repr(transparent)` over
+/// fields that are all `E` or arrays of `E`, of size `LEN * size_of::<E>()`.
+pub unsafe trait Record<E>: Copy {
+    /// Number of fields.
+    const LEN: usize;
+}
+
+// SAFETY: `Vector` is `repr(transparent)` over `[E; D]`.
+unsafe impl<const D: usize, E: Copy> Record<E> for Vector<D, E> {
+    const LEN: usize = D;
+}
+
+/// The records `rows` as one slice of their fields, record after record.
+#[inline(always)]
+pub fn fields<E, R: Record<E>>(rows: &[R]) -> &[E] {
+    assert_eq!(std::mem::size_of::<R>(), R::LEN * std::mem::size_of::<E>());
+    // SAFETY: `R` is `LEN` values of `E` in a row (the `Record` contract, its size checked
+    // above), so `rows` is `rows.len() * LEN` of them, with `E`'s alignment or more.
+    unsafe { std::slice::from_raw_parts(rows.as_ptr().cast::<E>(), rows.len() * R::LEN) }
+}
+
+/// The fields of one record, in order, to write.
+#[inline(always)]
+pub fn fields_mut<E, R: Record<E>>(record: &mut R) -> &mut [E] {
+    assert_eq!(std::mem::size_of::<R>(), R::LEN * std::mem::size_of::<E>());
+    // SAFETY: as in `fields`, for one record borrowed mutably.
+    unsafe { std::slice::from_raw_parts_mut((record as *mut R).cast::<E>(), R::LEN) }
+}
+
+/// Fields `c` and `c + 1` of the records `js` of `len` fields each in `flat`, one lane
+/// per record: `(lane k = flat[js[k] len + c], lane k = flat[js[k] len + c + 1])`.
+///
+/// # Safety
+/// `c + 1 < len` and `(js[k] + 1) len <= flat.len()` for every `k`.
+#[inline(always)]
+unsafe fn pair_of_four(flat: &[Real], len: usize, js: &[usize; LANES], c: usize) -> (Lanes, Lanes) {
+    debug_assert!(c + 1 < len && js.iter().all(|&j| (j + 1) * len <= flat.len()));
+    #[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
+    {
+        use std::arch::x86_64::*;
+        let p = flat.as_ptr();
+        // SAFETY: every read is of fields c and c + 1 of a record inside `flat` (the
+        // function's contract); the intrinsics need AVX, which this branch is compiled for.
+        let (lo, hi) = unsafe {
+            let load = |k: usize| _mm_loadu_pd(p.add(js[k] * len + c));
+            (
+                // [a0 b0 | a2 b2] and [a1 b1 | a3 b3]
+                _mm256_insertf128_pd::<1>(_mm256_castpd128_pd256(load(0)), load(2)),
+                _mm256_insertf128_pd::<1>(_mm256_castpd128_pd256(load(1)), load(3)),
+            )
+        };
+        // SAFETY: `__m256d` and `Lanes` are both four `f64` aligned to 32 bytes.
+        unsafe {
+            (
+                std::mem::transmute::<__m256d, Lanes>(_mm256_unpacklo_pd(lo, hi)),
+                std::mem::transmute::<__m256d, Lanes>(_mm256_unpackhi_pd(lo, hi)),
+            )
+        }
+    }
+    #[cfg(not(all(target_arch = "x86_64", target_feature = "avx")))]
+    {
+        // the same reads, bounds-checked
+        let at = |k: usize, q: usize| flat[js[k] * len + q];
+        (
+            Lanes::from_fn(|k| at(k, c)),
+            Lanes::from_fn(|k| at(k, c + 1)),
+        )
+    }
+}
+
+/// The records `js` of `rows` in lanes of `T` (`W` the lane width, a multiple of
+/// [`LANES`]): `out[q]`, lane `k`, is `map(q, x)` of field `q` of record `js[k]`, with
+/// `map` applied in `f64` to groups of four lanes, before the rounding to `T`. The same
+/// lanes as `T::from_fn(|k| map(q, field q of record js[k]))` (with `map` lane-wise).
+#[inline(always)]
+pub fn records<R: Record<Real>, T: Lane, const W: usize>(
+    rows: &[R],
+    js: &[usize; W],
+    out: &mut [T],
+    map: impl Fn(usize, Lanes) -> Lanes,
+) {
+    let len = R::LEN;
+    assert!(out.len() == len && W.is_multiple_of(LANES) && js.iter().all(|&j| j < rows.len()));
+    let flat = fields(rows);
+    let quad = |h: usize| -> [usize; LANES] { std::array::from_fn(|k| js[h * LANES + k]) };
+    let mut q = 0;
+    while q + 1 < len {
+        (out[q], out[q + 1]) = T::from_quads(|h| {
+            // SAFETY: q + 1 < len, and every js[k] < rows.len() (asserted above)
+            let (a, b) = unsafe { pair_of_four(flat, len, &quad(h), q) };
+            (map(q, a), map(q + 1, b))
+        });
+        q += 2;
+    }
+    if q < len {
+        // the last field of an odd number, lane by lane
+        out[q] = T::from_quads(|h| {
+            let x = map(q, Lanes::from_fn(|k| flat[quad(h)[k] * len + q]));
+            (x, x)
+        })
+        .0;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::{Lanes32, Scalar, LANES32};
+
+    /// `records` gives bit for bit the lanes of `T::from_fn` of each field, with the map
+    /// applied in `f64` before the rounding: records of even and odd length (1 to 3), in
+    /// `f64` and `f32` lanes, over repeated and scattered indices.
+    fn lanes_of_from_fn<const D: usize, T: Lane, const W: usize>() {
+        let rows: Vec<Vector<D>> = (0..37)
+            .map(|i| Vector(std::array::from_fn(|c| (i * 7 + c) as Real * 0.37 + 1e-9)))
+            .collect();
+        let mut js: [usize; W] = std::array::from_fn(|k| (k * 11 + 3) % 37);
+        js[W - 1] = js[W - 2];
+        let xi = Vector::<D>(std::array::from_fn(|c| 0.1 + c as Real / 3.0));
+        let mut out = [T::ZERO; D];
+        records(&rows, &js, &mut out, |c, xj| {
+            <Lanes as Scalar>::splat(xi[c]) - xj
+        });
+        let mut plain = [T::ZERO; D];
+        records(&rows, &js, &mut plain, |_, x| x);
+        for c in 0..D {
+            let want = T::from_fn(|k| xi[c] - rows[js[k]][c]);
+            let got = T::from_fn(|k| rows[js[k]][c]);
+            for k in 0..W {
+                assert_eq!(out[c].get(k).to_bits(), want.get(k).to_bits(), "{c} {k}");
+                assert_eq!(plain[c].get(k).to_bits(), got.get(k).to_bits(), "{c} {k}");
+            }
+        }
+    }
+
+    #[test]
+    fn records_are_the_lanes_of_from_fn() {
+        lanes_of_from_fn::<1, Lanes, LANES>();
+        lanes_of_from_fn::<2, Lanes, LANES>();
+        lanes_of_from_fn::<3, Lanes, LANES>();
+        lanes_of_from_fn::<1, Lanes32, LANES32>();
+        lanes_of_from_fn::<2, Lanes32, LANES32>();
+        lanes_of_from_fn::<3, Lanes32, LANES32>();
+    }
+
+    #[test]
+    #[should_panic]
+    fn records_refuse_an_index_out_of_range() {
+        let rows = vec![Vector([1.0, 2.0]); 3];
+        let mut out = [<Lanes as Scalar>::ZERO; 2];
+        records(&rows, &[0, 1, 2, 3], &mut out, |_, x| x);
+    }
+}
