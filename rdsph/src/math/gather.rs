@@ -4,8 +4,8 @@
 //! position, the MUSCL slopes), one lane per neighbour: a transpose of the neighbours'
 //! records. Lane by lane ([`Lane::from_fn`]) that is one scalar load and one insertion per
 //! field and neighbour. Here two adjacent fields of four records are read as four 16-byte
-//! loads and interleaved into two registers ([`pair_of_four`]): half the instructions, and
-//! bitwise the same lanes. Records of an odd number of fields read their last field lane by
+//! loads and interleaved into two registers ([`pair_of_four`]): about half the
+//! instructions, and bitwise the same lanes. Records of an odd number of fields read their last field lane by
 //! lane.
 
 use super::{Lane, Lanes, Real, Vector, LANES};
@@ -84,8 +84,8 @@ unsafe fn pair_of_four(flat: &[Real], len: usize, js: &[usize; LANES], c: usize)
     }
 }
 
-/// The records `js` of `rows` in lanes of `T` (`W` the lane width, a multiple of
-/// [`LANES`]): `out[q]`, lane `k`, is `map(q, x)` of field `q` of record `js[k]`, with
+/// The records `js` of `rows` in lanes of `T` (`W` its width, [`super::Scalar::WIDTH`]):
+/// `out[q]`, lane `k`, is `map(q, x)` of field `q` of record `js[k]`, with
 /// `map` applied in `f64` to groups of four lanes, before the rounding to `T`. The same
 /// lanes as `T::from_fn(|k| map(q, field q of record js[k]))` (with `map` lane-wise).
 #[inline(always)]
@@ -96,7 +96,7 @@ pub fn records<R: Record<Real>, T: Lane, const W: usize>(
     map: impl Fn(usize, Lanes) -> Lanes,
 ) {
     let len = R::LEN;
-    assert!(out.len() == len && W.is_multiple_of(LANES) && js.iter().all(|&j| j < rows.len()));
+    assert!(out.len() == len && W == T::WIDTH && js.iter().all(|&j| j < rows.len()));
     let flat = fields(rows);
     let quad = |h: usize| -> [usize; LANES] { std::array::from_fn(|k| js[h * LANES + k]) };
     let mut q = 0;
