@@ -101,10 +101,8 @@ impl<const D: usize, T: Lane> PairState<D, T> {
             assert!(j < n, "neighbour index out of range");
             j
         });
-        let mut vj = Vector([T::ZERO; D]);
-        gather::records(v, &js, &mut vj.0, |_, x| x);
         Self {
-            v: vj,
+            v: gather::vectors(v, &js, |_, x| x),
             rho: T::from_fn(|k| rho[js[k]]),
             p: T::from_fn(|k| p[js[k]]),
             m: T::from_fn(|k| m[js[k]]),

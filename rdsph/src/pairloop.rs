@@ -308,9 +308,8 @@ impl<const D: usize, K: Kernel<D>> Neighbourhood<'_, D, K> {
         xi: &Vector<D>,
         js: &[usize; W],
     ) -> Pair<D, T> {
-        let mut xij = Vector([T::ZERO; D]);
         // x_i - x_j formed in f64, then rounded to the lane type
-        gather::records(self.fluid_x, js, &mut xij.0, |c, xj| {
+        let xij = gather::vectors(self.fluid_x, js, |c, xj| {
             <Lanes as Scalar>::splat(xi[c]) - xj
         });
         Pair::from_separation(&self.kernel, xij)

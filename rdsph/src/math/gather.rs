@@ -5,8 +5,8 @@
 //! records. Lane by lane ([`Lane::from_fn`]) that is one scalar load and one insertion per
 //! field and neighbour. Here two adjacent fields of four records are read as four 16-byte
 //! loads and interleaved into two registers ([`pair_of_four`]): about half the
-//! instructions, and bitwise the same lanes. Records of an odd number of fields read their last field lane by
-//! lane.
+//! instructions, and bitwise the same lanes. Records of an odd number of fields read their
+//! last field lane by lane.
 
 use super::{Lane, Lanes, Real, Vector, LANES};
 
@@ -118,6 +118,18 @@ pub fn records<R: Record<Real>, T: Lane, const W: usize>(
     }
 }
 
+/// [`records`] of vectors (velocities, positions), as one vector of lanes.
+#[inline(always)]
+pub fn vectors<const D: usize, T: Lane, const W: usize>(
+    rows: &[Vector<D>],
+    js: &[usize; W],
+    map: impl Fn(usize, Lanes) -> Lanes,
+) -> Vector<D, T> {
+    let mut out = Vector([T::ZERO; D]);
+    records(rows, js, &mut out.0, map);
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -133,12 +145,8 @@ mod tests {
         let mut js: [usize; W] = std::array::from_fn(|k| (k * 11 + 3) % 37);
         js[W - 1] = js[W - 2];
         let xi = Vector::<D>(std::array::from_fn(|c| 0.1 + c as Real / 3.0));
-        let mut out = [T::ZERO; D];
-        records(&rows, &js, &mut out, |c, xj| {
-            <Lanes as Scalar>::splat(xi[c]) - xj
-        });
-        let mut plain = [T::ZERO; D];
-        records(&rows, &js, &mut plain, |_, x| x);
+        let out: Vector<D, T> = vectors(&rows, &js, |c, xj| <Lanes as Scalar>::splat(xi[c]) - xj);
+        let plain: Vector<D, T> = vectors(&rows, &js, |_, x| x);
         for c in 0..D {
             let want = T::from_fn(|k| xi[c] - rows[js[k]][c]);
             let got = T::from_fn(|k| rows[js[k]][c]);
