@@ -254,9 +254,9 @@ impl<const D: usize> CellGrid<D> {
 ///
 /// Fluid neighbours are stored as bit masks over the candidates of the grid walk: bit `k`
 /// of the masks of particle `i` says whether the `k`-th candidate of its row ranges
-/// ([`CellGrid::for_each_range`], each range padded to whole 64-bit words) is inside the
-/// radius. That is 3 words (24 bytes) per particle in 2-D instead of 4 bytes for each of
-/// about 20 neighbours, and a sweep recovers the indices in the grid walk's own order, so
+/// ([`CellGrid::for_each_range`], each range padded to whole [`Mask`] words) is inside the
+/// radius. That is 3-4 words (about 14 bytes) per particle in 2-D instead of 4 bytes for
+/// each of about 20 neighbours, and a sweep recovers the indices in the grid walk's own order, so
 /// its sums are bitwise those of a sweep over the grid. Wall neighbours, a few particles
 /// near the walls, are stored as indices.
 ///
@@ -354,13 +354,22 @@ fn widen<const D: usize>(origin: &Vector<D>, offset: &Vector<D, f32>) -> Vector<
     Vector(std::array::from_fn(|k| origin[k] + offset[k] as Real))
 }
 
+/// A word of neighbour bits. 32 bits rather than 64: a row range holds about 27 candidates
+/// in 2-D (three cells of `2.1 h`), so most take one 32-bit word, and the lists hold about
+/// 14 bytes per particle instead of 24 (3-D: about 80 candidates, 3 words of 32 bits
+/// instead of 2 of 64). The walk reads the same bits in the same order either way.
+type Mask = u32;
+
+/// Bits in a [`Mask`].
+const MASK_BITS: usize = Mask::BITS as usize;
+
 /// Lists of one block of particles: particle `k` of the block has the fluid masks
 /// `words[mask_start[k]..mask_start[k+1]]` and the wall neighbours
 /// `walls[wall_start[k]..wall_start[k+1]]`.
 #[derive(Clone, Debug, Default)]
 struct ListBlock {
     mask_start: Vec<u32>,
-    words: Vec<u64>,
+    words: Vec<Mask>,
     wall_start: Vec<u32>,
     walls: Vec<u32>,
 }
@@ -519,7 +528,7 @@ impl<const D: usize> NeighbourList<D> {
         let mut w = 0;
         // the cells around the position of the build, which the masks are over
         grid.for_each_range(&self.built.position(i), |first, last| {
-            for base in (first..last).step_by(64) {
+            for base in (first..last).step_by(MASK_BITS) {
                 let mut m = words[w];
                 w += 1;
                 while m != 0 {
@@ -559,7 +568,7 @@ impl<const D: usize> NeighbourList<D> {
             .iter()
             .map(|b| {
                 4 * (b.mask_start.capacity() + b.wall_start.capacity() + b.walls.capacity())
-                    + 8 * b.words.capacity()
+                    + size_of::<Mask>() * b.words.capacity()
             })
             .sum()
     }
@@ -574,7 +583,7 @@ fn masks<const D: usize>(
     grid: &CellGrid<D>,
     points: &[Vector<D>],
     r2: Real,
-    out: &mut Vec<u64>,
+    out: &mut Vec<Mask>,
 ) {
     let x = *x;
     let near = move |p: &Vector<D>| {
@@ -582,16 +591,16 @@ fn masks<const D: usize>(
         d2 < r2 && d2 != 0.0
     };
     grid.for_each_range(&x, |first, last| {
-        for base in (first..last).step_by(64) {
-            let end = (base + 64).min(last);
-            let mut m = 0u64;
+        for base in (first..last).step_by(MASK_BITS) {
+            let end = (base + MASK_BITS).min(last);
+            let mut m: Mask = 0;
             if grid.sorted {
                 for (k, p) in points[base..end].iter().enumerate() {
-                    m |= (near(p) as u64) << k;
+                    m |= (near(p) as Mask) << k;
                 }
             } else {
                 for (k, &j) in grid.order[base..end].iter().enumerate() {
-                    m |= (near(&points[j as usize]) as u64) << k;
+                    m |= (near(&points[j as usize]) as Mask) << k;
                 }
             }
             out.push(m);
@@ -806,13 +815,14 @@ mod tests {
             .iter()
             .map(|x| {
                 let mut n = 0;
-                gs.for_each_range(x, |a, b| n += (b - a).div_ceil(64));
+                gs.for_each_range(x, |a, b| n += (b - a).div_ceil(MASK_BITS));
                 n
             })
             .sum();
         let (_, nw) = list.pairs();
         let blocks = fluid.len().div_ceil(512);
-        let bound = 8 * words * 5 / 4 + 4 * (nw * 5 / 4 + 4 * fluid.len() + 16 * blocks);
+        let bound =
+            size_of::<Mask>() * words * 5 / 4 + 4 * (nw * 5 / 4 + 4 * fluid.len() + 16 * blocks);
         assert!(list.bytes() <= bound, "{} > {bound}", list.bytes());
     }
 
