@@ -364,89 +364,14 @@ type Mask = u32;
 const MASK_BITS: usize = Mask::BITS as usize;
 
 /// Lists of one block of particles: particle `k` of the block has the fluid masks
-/// `words[mask_start.range(k)]` and the wall neighbours `walls[wall_start.range(k)]`.
+/// `words[mask_start[k]..mask_start[k+1]]` and the wall neighbours
+/// `walls[wall_start[k]..wall_start[k+1]]`.
 #[derive(Clone, Debug, Default)]
 struct ListBlock {
-    mask_start: Offsets,
+    mask_start: Vec<u32>,
     words: Vec<Mask>,
-    wall_start: Offsets,
+    wall_start: Vec<u32>,
     walls: Vec<u32>,
-}
-
-/// Where each particle's entries start in a block's buffer (and where the last ends).
-/// `u16` while the buffer is short enough, which it is in every block of a resolved run
-/// (a 2-D block of 512 particles holds about 1,800 mask words, a 3-D one about 14,000):
-/// 2 bytes per particle instead of 4 for each of the two buffers. A block whose buffer
-/// outgrows `u16` (particles piled up in a few cells) switches to `u32` offsets for that
-/// build.
-#[derive(Clone, Debug)]
-enum Offsets {
-    Short(Vec<u16>),
-    Long(Vec<u32>),
-}
-
-impl Default for Offsets {
-    fn default() -> Self {
-        Offsets::Short(Vec::new())
-    }
-}
-
-impl Offsets {
-    /// Empties the offsets for a rebuild of `n` particles (`n + 1` offsets), back to
-    /// `u16`, keeping the capacity of a `u16` buffer.
-    fn clear(&mut self, n: usize) {
-        match self {
-            Offsets::Short(s) => s.clear(),
-            Offsets::Long(_) => *self = Offsets::Short(Vec::new()),
-        }
-        if let Offsets::Short(s) = self {
-            // exactly `n + 1` offsets: growth by doubling would double them
-            s.reserve_exact(n + 1);
-        }
-    }
-    /// Appends offset `v`, switching the block to `u32` offsets if `v` needs it.
-    fn push(&mut self, v: usize) {
-        match self {
-            Offsets::Short(s) => match u16::try_from(v) {
-                Ok(v) => s.push(v),
-                Err(_) => {
-                    let mut l: Vec<u32> = Vec::with_capacity(s.capacity());
-                    l.extend(s.iter().map(|&o| o as u32));
-                    l.push(to_u32(v));
-                    *self = Offsets::Long(l);
-                }
-            },
-            Offsets::Long(l) => l.push(to_u32(v)),
-        }
-    }
-    /// The entries of particle `k` of the block.
-    #[inline(always)]
-    fn range(&self, k: usize) -> std::ops::Range<usize> {
-        match self {
-            Offsets::Short(s) => s[k] as usize..s[k + 1] as usize,
-            Offsets::Long(l) => l[k] as usize..l[k + 1] as usize,
-        }
-    }
-    /// Number of particles (one fewer than the offsets; zero when empty).
-    fn particles(&self) -> usize {
-        match self {
-            Offsets::Short(s) => s.len().saturating_sub(1),
-            Offsets::Long(l) => l.len().saturating_sub(1),
-        }
-    }
-    /// Bytes held (capacity).
-    fn bytes(&self) -> usize {
-        match self {
-            Offsets::Short(s) => 2 * s.capacity(),
-            Offsets::Long(l) => 4 * l.capacity(),
-        }
-    }
-}
-
-/// An offset into a block's buffer as `u32`. A block of particles with more than 4e9
-/// list entries would need more memory than any machine this runs on has.
-fn to_u32(v: usize) -> u32 {
-    u32::try_from(v).expect("a neighbour-list block holds more than 4e9 entries")
 }
 
 /// Drops the growth slack of a reused buffer beyond a quarter of its length (the
@@ -482,20 +407,23 @@ impl<const D: usize> NeighbourList<D> {
         self.blocks.truncate(nblocks);
         let r2 = radius * radius;
         self.blocks.par_iter_mut().enumerate().for_each(|(b, lb)| {
+            lb.mask_start.clear();
+            lb.words.clear();
+            lb.wall_start.clear();
+            lb.walls.clear();
             let first = b * block;
             let last = (first + block).min(fluid.len());
-            lb.mask_start.clear(last - first);
-            lb.words.clear();
-            lb.wall_start.clear(last - first);
-            lb.walls.clear();
+            // exactly `block + 1` offsets: growth by doubling would double them
+            lb.mask_start.reserve_exact(last - first + 1);
+            lb.wall_start.reserve_exact(last - first + 1);
             for x in &fluid[first..last] {
-                lb.mask_start.push(lb.words.len());
+                lb.mask_start.push(lb.words.len() as u32);
                 masks(x, fluid_grid, fluid, r2, &mut lb.words);
-                lb.wall_start.push(lb.walls.len());
+                lb.wall_start.push(lb.walls.len() as u32);
                 within(x, wall_grid, wall, r2, &mut lb.walls);
             }
-            lb.mask_start.push(lb.words.len());
-            lb.wall_start.push(lb.walls.len());
+            lb.mask_start.push(lb.words.len() as u32);
+            lb.wall_start.push(lb.walls.len() as u32);
             trim(&mut lb.words);
             trim(&mut lb.walls);
         });
@@ -568,16 +496,20 @@ impl<const D: usize> NeighbourList<D> {
     /// a scan of the lists' offsets, without a per-particle lookup of the others.
     pub fn with_walls(&self) -> impl Iterator<Item = (usize, &[u32])> + '_ {
         self.blocks.iter().enumerate().flat_map(move |(c, b)| {
-            (0..b.wall_start.particles())
-                .map(move |k| (c * self.block + k, b.wall_start.range(k)))
-                .filter(|(_, r)| !r.is_empty())
-                .map(move |(i, r)| (i, &b.walls[r]))
+            b.wall_start
+                .windows(2)
+                .enumerate()
+                .filter(|(_, s)| s[1] > s[0])
+                .map(move |(k, s)| (c * self.block + k, &b.walls[s[0] as usize..s[1] as usize]))
         })
     }
 
     /// Number of particles listed.
     pub fn len(&self) -> usize {
-        self.blocks.iter().map(|b| b.mask_start.particles()).sum()
+        self.blocks
+            .iter()
+            .map(|b| b.mask_start.len().saturating_sub(1))
+            .sum()
     }
 
     /// Whether no particle is listed.
@@ -592,7 +524,7 @@ impl<const D: usize> NeighbourList<D> {
         // block is a power of two: a shift and a mask, not two integer divisions per call
         let b = &self.blocks[i >> self.block.trailing_zeros()];
         let k = i & (self.block - 1);
-        let words = &b.words[b.mask_start.range(k)];
+        let words = &b.words[b.mask_start[k] as usize..b.mask_start[k + 1] as usize];
         let mut w = 0;
         // the cells around the position of the build, which the masks are over
         grid.for_each_range(&self.built.position(i), |first, last| {
@@ -619,7 +551,7 @@ impl<const D: usize> NeighbourList<D> {
         // block is a power of two: a shift and a mask, not two integer divisions per call
         let b = &self.blocks[i >> self.block.trailing_zeros()];
         let k = i & (self.block - 1);
-        &b.walls[b.wall_start.range(k)]
+        &b.walls[b.wall_start[k] as usize..b.wall_start[k + 1] as usize]
     }
 
     /// Total number of listed pairs (fluid-fluid, fluid-wall).
@@ -635,9 +567,7 @@ impl<const D: usize> NeighbourList<D> {
         self.blocks
             .iter()
             .map(|b| {
-                b.mask_start.bytes()
-                    + b.wall_start.bytes()
-                    + 4 * b.walls.capacity()
+                4 * (b.mask_start.capacity() + b.wall_start.capacity() + b.walls.capacity())
                     + size_of::<Mask>() * b.words.capacity()
             })
             .sum()
@@ -1102,51 +1032,5 @@ mod tests {
         assert_eq!(of(0), vec![2]);
         assert_eq!(of(2).len(), 2);
         assert!(list.walls(0).is_empty());
-    }
-
-    /// A block whose buffers outgrow `u16` offsets (every particle of a cluster within
-    /// the radius of all the others: 4,096 fluid points, 128 mask words each, and 1,100
-    /// wall points) switches to `u32` offsets and lists the same pairs; a rebuild of a
-    /// sparse set goes back to `u16`.
-    #[test]
-    fn blocks_too_long_for_short_offsets_list_every_pair() {
-        let mut rng = Rng::new(11);
-        let cell = 0.1;
-        let mut point = || Vector([0.5 + 0.03 * rng.uniform(), 0.5 + 0.03 * rng.uniform()]);
-        let fluid: Vec<Vector<2>> = (0..4096).map(|_| point()).collect();
-        let wall: Vec<Vector<2>> = (0..1100).map(|_| point()).collect();
-        let g = CellGrid::build(&fluid, cell);
-        let gw = CellGrid::build(&wall, cell);
-        let mut list = NeighbourList::default();
-        list.rebuild(4096, &fluid, &g, &wall, &gw, cell);
-        let b = &list.blocks[0];
-        assert!(
-            matches!(b.mask_start, Offsets::Long(_)),
-            "masks: u32 offsets"
-        );
-        assert!(
-            matches!(b.wall_start, Offsets::Long(_)),
-            "walls: u32 offsets"
-        );
-        for i in [0, 1, 2047, 4095] {
-            let mut f = Vec::new();
-            list.for_each_fluid(i, &g, |j| f.push(j));
-            f.sort_unstable();
-            let all: Vec<usize> = (0..4096).filter(|&j| j != i).collect();
-            assert!(f == all, "fluid neighbours of {i}: {} listed", f.len());
-            assert_eq!(list.walls(i).len(), 1100, "wall neighbours of {i}");
-        }
-        assert_eq!(list.pairs(), (4096 * 4095, 4096 * 1100));
-        assert_eq!(list.with_walls().count(), 4096);
-        // a sparse set in the same lists: back to u16 offsets, one neighbour each
-        let sparse = vec![Vector([0.0, 0.0]), Vector([0.05, 0.0])];
-        let gs = CellGrid::build(&sparse, cell);
-        list.rebuild(4096, &sparse, &gs, &wall, &gw, cell);
-        let b = &list.blocks[0];
-        assert!(
-            matches!(b.mask_start, Offsets::Short(_)),
-            "masks: u16 again"
-        );
-        assert_eq!(list.pairs(), (2, 0));
     }
 }
