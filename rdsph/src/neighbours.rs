@@ -255,9 +255,9 @@ impl<const D: usize> CellGrid<D> {
 /// Fluid neighbours are stored as bit masks over the candidates of the grid walk: bit `k`
 /// of the masks of particle `i` says whether the `k`-th candidate of its row ranges
 /// ([`CellGrid::for_each_range`], each range padded to whole [`Mask`] words) is inside the
-/// radius. That is 3-4 words (about 14 bytes) per particle in 2-D instead of 4 bytes for
-/// each of about 20 neighbours, and a sweep recovers the indices in the grid walk's own order, so
-/// its sums are bitwise those of a sweep over the grid. Wall neighbours, a few particles
+/// radius. That is about 3 words of 32 bits per particle in 2-D instead of 4 bytes for
+/// each of about 20 neighbours, and a sweep recovers the indices in the grid walk's own
+/// order, so its sums are bitwise those of a sweep over the grid. Wall neighbours, a few particles
 /// near the walls, are stored as indices.
 ///
 /// Particles are grouped in blocks of `block` (a power of two) consecutive indices, each with its own
@@ -355,9 +355,10 @@ fn widen<const D: usize>(origin: &Vector<D>, offset: &Vector<D, f32>) -> Vector<
 }
 
 /// A word of neighbour bits. 32 bits rather than 64: a row range holds about 27 candidates
-/// in 2-D (three cells of `2.1 h`), so most take one 32-bit word, and the lists hold about
-/// 14 bytes per particle instead of 24 (3-D: about 80 candidates, 3 words of 32 bits
-/// instead of 2 of 64). The walk reads the same bits in the same order either way.
+/// in 2-D (three cells of `2.1 h`), so most ranges take one 32-bit word where they took one
+/// of 64 bits (the heap of `cases/bench_dambreak.toml` fell by 13 B per fluid particle;
+/// 3-D: about 80 candidates, 3 words of 32 bits instead of 2 of 64). The walk reads the
+/// same bits in the same order either way.
 type Mask = u32;
 
 /// Bits in a [`Mask`].
