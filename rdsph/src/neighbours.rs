@@ -257,8 +257,8 @@ impl<const D: usize> CellGrid<D> {
 /// ([`CellGrid::for_each_range`], each range padded to whole [`Mask`] words) is inside the
 /// radius. That is about 3 words of 32 bits per particle in 2-D instead of 4 bytes for
 /// each of about 20 neighbours, and a sweep recovers the indices in the grid walk's own
-/// order, so its sums are bitwise those of a sweep over the grid. Wall neighbours, a few particles
-/// near the walls, are stored as indices.
+/// order, so its sums are bitwise those of a sweep over the grid. Wall neighbours, a few
+/// particles near the walls, are stored as indices.
 ///
 /// Particles are grouped in blocks of `block` (a power of two) consecutive indices, each with its own
 /// buffers, so the parallel build writes each block independently and the buffers keep
