@@ -53,7 +53,7 @@ impl WallPressure {
 }
 
 /// The state of one side of a pair as the pair functions see it: of one pair (`T = Real`)
-/// or of [`LANES`] pairs at once (`T = Lanes`).
+/// or of [`LANES`](crate::math::LANES) pairs at once (`T = Lanes`).
 #[derive(Clone, Copy, Debug)]
 pub struct PairState<const D: usize, T = Real> {
     /// Velocity (m/s).

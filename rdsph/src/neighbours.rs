@@ -254,7 +254,7 @@ impl<const D: usize> CellGrid<D> {
 ///
 /// Fluid neighbours are stored as bit masks over the candidates of the grid walk: bit `k`
 /// of the masks of particle `i` says whether the `k`-th candidate of its row ranges
-/// ([`CellGrid::for_each_range`], each range padded to whole [`Mask`] words) is inside the
+/// ([`CellGrid::for_each_range`], each range padded to whole `Mask` words) is inside the
 /// radius. That is about 3 words of 32 bits per particle in 2-D instead of 4 bytes for
 /// each of about 20 neighbours, and a sweep recovers the indices in the grid walk's own
 /// order, so its sums are bitwise those of a sweep over the grid. Wall neighbours, a few

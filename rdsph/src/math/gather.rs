@@ -4,7 +4,7 @@
 //! position, the MUSCL slopes), one lane per neighbour: a transpose of the neighbours'
 //! records. Lane by lane ([`Lane::from_fn`]) that is one scalar load and one insertion per
 //! field and neighbour. Here two adjacent fields of four records are read as four 16-byte
-//! loads and interleaved into two registers ([`pair_of_four`]): about half the
+//! loads and interleaved into two registers (`pair_of_four`): about half the
 //! instructions, and bitwise the same lanes. Records of an odd number of fields read their
 //! last field lane by lane.
 
