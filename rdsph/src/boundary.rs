@@ -129,6 +129,8 @@ impl<const D: usize, T: Lane> PairState<D, T> {
 /// Mirrored state of boundary particle `w` seen from fluid particle `i` at `x_i` with state
 /// `si` (SCHEME.md section 6); gravity, EOS and the [`WallPressure`] limit come from `phys`.
 /// The cleaning scalar is mirrored unchanged, so `psi` has a zero normal gradient at walls.
+/// `si.p` must be the EOS pressure of `si.rho` (as every fluid state is): the mirrored
+/// density is found from it.
 #[inline(always)]
 pub fn mirror<const D: usize>(
     si: &PairState<D>,
@@ -139,7 +141,16 @@ pub fn mirror<const D: usize>(
 ) -> PairState<D> {
     let head = (phys.gravity - b.a[w]).dot(&(b.x[w] - *xi));
     let p = phys.wall_pressure.wall_pressure(si.p, si.rho, head);
-    let rho = phys.eos.density(p);
+    // from the particle's own state: p differs from p_i by the head over a support, so
+    // this is the EOS series rather than the iteration of `Tait::density` (which was a
+    // fifth of a 3-D dam-break step)
+    debug_assert!(
+        (phys.eos.pressure(si.rho) - si.p).abs() <= 1e-12 * (phys.eos.b + si.p.abs()),
+        "fluid state off its EOS: rho {} p {}",
+        si.rho,
+        si.p
+    );
+    let rho = phys.eos.density_from(si.rho, si.p, p);
     let n = b.normal[w];
     let v = match b.slip[w] {
         Slip::Free => si.v - n * (2.0 * (si.v - b.v[w]).dot(&n)),
@@ -251,7 +262,7 @@ mod tests {
         let g = Vector([0.0, -9.81]);
         let si = PairState {
             v: Vector([0.3, -0.2]),
-            rho: 1000.0,
+            rho: eos.density(50.0),
             p: 50.0,
             m: 0.1,
             psi: 2.0,
@@ -261,7 +272,7 @@ mod tests {
         let ph = phys(g, WallPressure::RaiseOnly);
         let s = mirror(&si, &xi, &b, 0, &ph);
         assert!((s.v[0] - 0.3).abs() < 1e-15 && (s.v[1] - 0.2).abs() < 1e-15);
-        assert!((s.p - (50.0 + 1000.0 * 9.81 * 0.02)).abs() < 1e-9);
+        assert!((s.p - (50.0 + si.rho * 9.81 * 0.02)).abs() < 1e-9);
         assert!((eos.pressure(s.rho) - s.p).abs() < 1e-8);
         assert!((s.m - s.rho * 1e-4).abs() < 1e-15);
         // the same with the default limit (positive head: identical)
@@ -277,9 +288,13 @@ mod tests {
         assert_eq!(s.p, 0.0);
         let xi_close = Vector([0.0, -0.0105]);
         let s = mirror(&si, &xi_close, &b, 0, &phys(g, WallPressure::NoTension));
-        assert!((s.p - (50.0 - 1000.0 * 9.81 * 0.0005)).abs() < 1e-9);
+        assert!((s.p - (50.0 - si.rho * 9.81 * 0.0005)).abs() < 1e-9);
         // a particle under tension is mirrored as it is, not pulled further
-        let tense = PairState { p: -30.0, ..si };
+        let tense = PairState {
+            p: -30.0,
+            rho: eos.density(-30.0),
+            ..si
+        };
         let s = mirror(&tense, &xi_below, &b, 0, &phys(g, WallPressure::NoTension));
         assert_eq!(s.p, -30.0);
     }

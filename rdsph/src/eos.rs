@@ -22,12 +22,24 @@ pub struct Tait {
     inv_b: Real,
 }
 
-/// `((1 + y)^(1/7) - 1)/y` to second order, `1/7 - 3y/49 + 13y^2/343`: the third-order
-/// series of the Tait inversions for `gamma = 7` is `1 + y` times this. Next term below
-/// `3e-14` for `|y| < 1e-3`.
+/// Range `|y| < SERIES_RANGE` of the series [`seventh_root_series`], the relative size
+/// of a pressure change over a kernel support: `rho0 g 2h/B = 14 g h/c0^2` is about
+/// `0.2 dx/H` for `c0 = 10 sqrt(g H)`, so the series covers columns of 20 particles and
+/// more, and the iteration of [`Tait::density`] is left to pressures far from a
+/// particle's own.
+const SERIES_RANGE: Real = 1e-2;
+
+/// `((1 + y)^(1/7) - 1)/y` to fourth order,
+/// `1/7 - 3y/49 + 13y^2/343 - 65y^3/2401 + 351y^4/16807`: the fifth-order series of the
+/// Tait inversions for `gamma = 7` is `1 + y` times this. The series alternates with
+/// decreasing terms, so the error is below the next term, `1989 y^6/117649 < 1.7e-14`
+/// for `|y| <` [`SERIES_RANGE`].
 #[inline(always)]
 fn seventh_root_series<T: Scalar>(y: T) -> T {
-    T::splat(1.0 / 7.0) + y * (T::splat(-3.0 / 49.0) + y * T::splat(13.0 / 343.0))
+    let c4 = T::splat(351.0 / 16807.0);
+    let c3 = T::splat(-65.0 / 2401.0) + y * c4;
+    let c2 = T::splat(13.0 / 343.0) + y * c3;
+    T::splat(1.0 / 7.0) + y * (T::splat(-3.0 / 49.0) + y * c2)
 }
 
 impl Tait {
@@ -69,8 +81,8 @@ impl Tait {
             // The pair loops call this for every wall pair and every Fourtakas diffusion
             // term, so no powf here (it was 30 % of a classical step).
             let x = s - 1.0;
-            if x.abs() < 1e-3 {
-                // (1+x)^(1/7) to third order: the next term is below 3e-14 x^4/x^4 = 3e-14
+            if x.abs() < SERIES_RANGE {
+                // (1+x)^(1/7) to fifth order, relative error below 1.7e-14
                 return self.rho0 * (1.0 + x * seventh_root_series(x));
             }
             if (-0.5..0.5).contains(&x) {
@@ -90,9 +102,9 @@ impl Tait {
 
     /// `rho(dp) - rho0` (kg/m^3): the density excess of a small pressure excess `dp` (Pa)
     /// over the reference state, as in the hydrostatic density difference of Fourtakas et
-    /// al. (2019). For `|dp| < 1e-3 B` (always the case over a kernel support in a
-    /// weakly-compressible run) a third-order series with error below `3e-14 rho0 (dp/B)^4`,
-    /// without the cancellation of `rho(dp) - rho0`; else [`Tait::density`].
+    /// al. (2019). For `|dp| <` [`SERIES_RANGE`]` B` (over a kernel support, unless the
+    /// water column is less than about 20 particles deep) the fifth-order series, without
+    /// the cancellation of `rho(dp) - rho0`; else [`Tait::density`].
     /// Lane by lane for `T = Lanes`: the series for all, then the rare lanes outside its
     /// range from [`Tait::density`].
     #[inline(always)]
@@ -102,12 +114,12 @@ impl Tait {
         self.series_or(x, e, |k| self.density(dp.get(k)) - self.rho0)
     }
 
-    /// `series` in the lanes where the third-order series in `y` holds (`gamma = 7`,
-    /// `|y| < 1e-3`), `exact(k)` in the others (lane `k`); for `Lanes` the range is tested
+    /// `series` in the lanes where the series in `y` holds (`gamma = 7`,
+    /// `|y| <` [`SERIES_RANGE`]), `exact(k)` in the others (lane `k`); for `Lanes` the range is tested
     /// for all lanes at once and the rare lanes outside it are fixed one by one.
     #[inline(always)]
     fn series_or<T: Scalar>(&self, y: T, mut series: T, exact: impl Fn(usize) -> Real) -> T {
-        let holds = |y: Real| self.gamma == 7.0 && y.abs() < 1e-3;
+        let holds = |y: Real| self.gamma == 7.0 && y.abs() < SERIES_RANGE;
         if y.any(|y| !holds(y)) {
             for k in 0..T::WIDTH {
                 if !holds(y.get(k)) {
@@ -121,8 +133,8 @@ impl Tait {
     /// Density (kg/m^3) at pressure `p` (Pa) of a particle whose own state is `(rho_i, p_i)`:
     /// the same as [`Tait::density`]`(p)`, computed as `rho_i (1 + y)^(1/gamma)` with
     /// `y = (p - p_i)/(p_i + B)`, which for the small `y` of a MUSCL reconstruction (half a
-    /// slope away from the particle) is a third-order series with error below `3e-14 y^4`
-    /// instead of an iteration.
+    /// slope away from the particle, or a mirrored wall state a support away) is the
+    /// fifth-order series instead of an iteration.
     #[inline(always)]
     pub fn density_from(&self, rho_i: Real, p_i: Real, p: Real) -> Real {
         self.density_from_inv(rho_i, p_i, p, 1.0 / (p_i + self.b))
@@ -167,16 +179,42 @@ mod tests {
         }
     }
 
+    /// Over the whole range of the series its error is the truncation bound, 1.7e-14,
+    /// plus a few roundings: checked against `powf` up to the range's edges.
+    #[test]
+    fn series_holds_to_its_range() {
+        let e = Tait::new(1000.0, 20.0, 7.0);
+        for k in -999..=999 {
+            let x = k as f64 * 1e-5;
+            let exact = 1000.0 * (1.0 + x).powf(1.0 / 7.0);
+            let series = e.density(x * e.b);
+            assert!(
+                (series - exact).abs() <= 2e-14 * exact,
+                "x = {x}: {series} vs {exact}"
+            );
+            let excess = e.density_excess(x * e.b);
+            assert!(
+                (excess - (exact - 1000.0)).abs() <= 2e-14 * exact,
+                "x = {x}: excess {excess} vs {}",
+                exact - 1000.0
+            );
+        }
+    }
+
+    /// From a particle's own state, across the series' range (pressures up to 1.1e-2 B
+    /// away, the last ones outside it and iterated) and beyond (the iteration).
     #[test]
     fn density_from_a_nearby_state_matches_the_inverse() {
         let e = Tait::new(1000.0, 20.0, 7.0);
         for &rho_i in &[990.0, 1000.0, 1013.0] {
             let p_i = e.pressure(rho_i);
-            for k in -50..50 {
-                let p = p_i + k as f64 * 2.3;
-                let a = e.density_from(rho_i, p_i, p);
-                let b = e.density(p);
-                assert!((a - b).abs() < 1e-12 * b, "{rho_i} {p}: {a} vs {b}");
+            for k in -55..55 {
+                for dp in [k as f64 * 11.4, k as f64 * 300.0] {
+                    let p = p_i + dp;
+                    let a = e.density_from(rho_i, p_i, p);
+                    let b = e.density(p);
+                    assert!((a - b).abs() < 3e-14 * b, "{rho_i} {p}: {a} vs {b}");
+                }
             }
         }
     }

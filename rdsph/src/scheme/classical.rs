@@ -244,20 +244,25 @@ mod tests {
     use crate::scheme::lanes_check::{assert_lanes_match, block, relative_deviation, Setup};
 
     /// The lane (SIMD) form of the sweep gives bitwise the per-pair form, with every
-    /// option of the pair function on, in 2-D and 3-D. `c0 = 20 m/s` puts most Fourtakas
-    /// terms outside the EOS series' range and `c0 = 200 m/s` inside it, so both branches
-    /// of `density_excess` are mixed within lanes.
+    /// option of the pair function on, in 2-D and 3-D. `c0 = 5 m/s` puts most Fourtakas
+    /// terms (and mirrored wall states) outside the EOS series' range and `c0 = 20 m/s`
+    /// inside it, so both branches of `density_excess` are mixed within lanes.
     fn lanes_match_pairs<const D: usize>(n: usize) {
         let (fluid, boundary) = block::<D>(n, 0.01, false);
         let setup = Setup::new(&fluid, &boundary);
         for (c0, viscosity, diffusion) in [
-            (20.0, 1e-3, Diffusion::Fourtakas),
-            (200.0, 0.0, Diffusion::Fourtakas),
-            (20.0, 0.0, Diffusion::Molteni),
-            (20.0, 0.0, Diffusion::None),
+            (5.0, 1e-3, Diffusion::Fourtakas),
+            (20.0, 0.0, Diffusion::Fourtakas),
+            (5.0, 0.0, Diffusion::Molteni),
+            (5.0, 0.0, Diffusion::None),
         ] {
             let mut phys = setup.phys(viscosity);
             phys.eos = Tait::new(1000.0, c0, 7.0);
+            // the same particles with the pressures of this EOS
+            let mut fluid = fluid.clone();
+            for (p, &rho) in fluid.p.iter_mut().zip(&fluid.rho) {
+                *p = phys.eos.pressure(rho);
+            }
             let params = Params {
                 diffusion,
                 ..Params::default()

@@ -372,8 +372,9 @@ pub(crate) mod lanes_check {
         }
     }
 
-    /// A jittered block of fluid with random velocities and densities over a wall row,
-    /// (random `psi` too when `psi`), hashed so that every neighbour count (and so every lane remainder) occurs.
+    /// A jittered block of fluid with random velocities and densities (and their EOS
+    /// pressures) over a wall row (random `psi` too when `psi`), hashed so that every
+    /// neighbour count (and so every lane remainder) occurs.
     pub fn block<const D: usize>(n: usize, dx: Real, psi: bool) -> (Fluid<D>, Boundary<D>) {
         let hash = |k: usize, s: usize| {
             let z = (k as u64)
@@ -391,8 +392,10 @@ pub(crate) mod lanes_check {
                 rest /= n;
             }
             let v = Vector(std::array::from_fn(|c| hash(k, 10 + c)));
+            // pressures of the EOS of `Setup::phys`, as in a run (`boundary::mirror` needs it)
             let rho = 1000.0 * (1.0 + 0.01 * hash(k, 20));
-            fluid.push(x, v, rho, 300.0 * hash(k, 21), 1000.0 * dx.powi(D as i32));
+            let p = Tait::new(1000.0, 20.0, 7.0).pressure(rho);
+            fluid.push(x, v, rho, p, 1000.0 * dx.powi(D as i32));
             if psi {
                 *fluid.psi.last_mut().unwrap() = 50.0 * hash(k, 22);
             }
