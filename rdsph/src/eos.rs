@@ -22,12 +22,13 @@ pub struct Tait {
     inv_b: Real,
 }
 
-/// Range `|y| < SERIES_RANGE` of the series [`seventh_root_series`], the relative size
-/// of a pressure change over a kernel support: `rho0 g 2h/B = 14 g h/c0^2` is about
+/// Range `|y| < SERIES_RANGE` of the fifth-order series of the Tait inverse in
+/// `y = dp/(p + B)` (the EOS's inverse for `gamma = 7`), the relative size of a pressure
+/// change over a kernel support: `rho0 g 2h/B = 14 g h/c0^2` is about
 /// `0.2 dx/H` for `c0 = 10 sqrt(g H)`, so the series covers columns of 20 particles and
 /// more, and the iteration of [`Tait::density`] is left to pressures far from a
 /// particle's own.
-const SERIES_RANGE: Real = 1e-2;
+pub const SERIES_RANGE: Real = 1e-2;
 
 /// `((1 + y)^(1/7) - 1)/y` to fourth order,
 /// `1/7 - 3y/49 + 13y^2/343 - 65y^3/2401 + 351y^4/16807`: the fifth-order series of the
@@ -114,9 +115,9 @@ impl Tait {
         self.series_or(x, e, |k| self.density(dp.get(k)) - self.rho0)
     }
 
-    /// `series` in the lanes where the series in `y` holds (`gamma = 7`,
-    /// `|y| <` [`SERIES_RANGE`]), `exact(k)` in the others (lane `k`); for `Lanes` the range is tested
-    /// for all lanes at once and the rare lanes outside it are fixed one by one.
+    /// `series` in the lanes where the series in `y` holds (`gamma = 7`, `|y| <`
+    /// [`SERIES_RANGE`]), `exact(k)` in the others (lane `k`); for `Lanes` the range is
+    /// tested for all lanes at once and the rare lanes outside it are fixed one by one.
     #[inline(always)]
     fn series_or<T: Scalar>(&self, y: T, mut series: T, exact: impl Fn(usize) -> Real) -> T {
         let holds = |y: Real| self.gamma == 7.0 && y.abs() < SERIES_RANGE;
