@@ -372,6 +372,11 @@ pub(crate) mod lanes_check {
         }
     }
 
+    /// The EOS of the blocks and of [`Setup::phys`]: water with `c0 = 20 m/s`.
+    pub fn water() -> Tait {
+        Tait::new(1000.0, 20.0, 7.0)
+    }
+
     /// A jittered block of fluid with random velocities and densities (and their EOS
     /// pressures) over a wall row (random `psi` too when `psi`), hashed so that every
     /// neighbour count (and so every lane remainder) occurs.
@@ -394,7 +399,7 @@ pub(crate) mod lanes_check {
             let v = Vector(std::array::from_fn(|c| hash(k, 10 + c)));
             // pressures of the EOS of `Setup::phys`, as in a run (`boundary::mirror` needs it)
             let rho = 1000.0 * (1.0 + 0.01 * hash(k, 20));
-            let p = Tait::new(1000.0, 20.0, 7.0).pressure(rho);
+            let p = water().pressure(rho);
             fluid.push(x, v, rho, p, 1000.0 * dx.powi(D as i32));
             if psi {
                 *fluid.psi.last_mut().unwrap() = 50.0 * hash(k, 22);
@@ -466,7 +471,7 @@ pub(crate) mod lanes_check {
             let mut gravity = Vector::zero();
             gravity[D - 1] = -9.81;
             Physics {
-                eos: Tait::new(1000.0, 20.0, 7.0),
+                eos: water(),
                 gravity,
                 h: self.kernel.h(),
                 dx: 0.01,
