@@ -9,8 +9,8 @@
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use rdsph::kernel::{Kernel, WendlandC2};
 use rdsph::neighbours::{CellGrid, NeighbourList};
-use rdsph::pairloop::{gather, Neighbourhood};
-use rdsph::scheme::gradient::{GradientSweep, Slopes};
+use rdsph::pairloop::{gather, gather_packed, Neighbourhood};
+use rdsph::scheme::gradient::{GradientSweep, SlopeField, Slopes};
 use rdsph::scheme::{classical, rdivu, Rate, Scheme};
 use rdsph::Simulation;
 use std::time::Duration;
@@ -153,9 +153,19 @@ fn gradient_sweep(c: &mut Criterion) {
     let g = grids(&sim);
     let nb = neighbourhood(&sim, &g);
     let sweep = GradientSweep::new(&sim.fluid, &sim.boundary, &sim.phys);
-    let mut out = vec![Slopes::<2>::default(); sim.fluid.len()];
+    let mut out = SlopeField::<2>::default();
+    out.resize(sim.fluid.len());
+    let put = |s: Slopes<2>, o: &mut [f64]| s.pack(o);
     c.bench_function("sweep/gradient", |b| {
-        b.iter(|| gather(&nb, &sweep, black_box(&mut out)))
+        b.iter(|| {
+            gather_packed(
+                &nb,
+                &sweep,
+                black_box(out.values_mut()),
+                Slopes::<2>::LEN,
+                put,
+            )
+        })
     });
 }
 
@@ -181,12 +191,14 @@ fn rdivu_forces(c: &mut Criterion) {
     let g = grids(&sim);
     let nb = neighbourhood(&sim, &g);
     let sweep = GradientSweep::new(&sim.fluid, &sim.boundary, &sim.phys);
-    let mut gradients = vec![Slopes::<2>::default(); sim.fluid.len()];
-    gather(&nb, &sweep, &mut gradients);
+    let mut gradients = SlopeField::<2>::default();
+    gradients.resize(sim.fluid.len());
+    let put = |s: Slopes<2>, o: &mut [f64]| s.pack(o);
+    gather_packed(&nb, &sweep, gradients.values_mut(), Slopes::<2>::LEN, put);
     let forces = rdivu::Forces {
         fluid: &sim.fluid,
         boundary: &sim.boundary,
-        gradients: params.muscl.then_some(&gradients[..]),
+        gradients: params.muscl.then_some(&gradients),
         beta: params.beta(),
         cleaning: Some(cleaning),
         phys: &sim.phys,

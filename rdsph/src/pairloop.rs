@@ -424,25 +424,40 @@ pub fn gather<const D: usize, K: Kernel<D>, I: Interaction<D>>(
     inter: &I,
     out: &mut [I::Out],
 ) {
-    assert_eq!(out.len(), nb.fluid_x.len());
+    gather_packed(nb, inter, out, 1, |v, o| o[0] = v);
+}
+
+/// [`gather`] into records of `len` values each, one after the other in `out`: particle
+/// `i`'s result is written by `put` into `out[i len..(i + 1) len]` (a result stored
+/// without the padding its type would have, e.g. the MUSCL slopes).
+pub fn gather_packed<const D: usize, K: Kernel<D>, I: Interaction<D>, E: Send>(
+    nb: &Neighbourhood<'_, D, K>,
+    inter: &I,
+    out: &mut [E],
+    len: usize,
+    put: impl Fn(I::Out, &mut [E]) + Sync,
+) {
+    assert_eq!(out.len(), nb.fluid_x.len() * len);
     if I::LANES && inter.mixed() {
-        gather_in::<D, K, I, true>(nb, inter, out)
+        gather_in::<D, K, I, E, true>(nb, inter, out, len, put)
     } else {
-        gather_in::<D, K, I, false>(nb, inter, out)
+        gather_in::<D, K, I, E, false>(nb, inter, out, len, put)
     }
 }
 
-/// [`gather`] with the lane width fixed ([`Neighbourhood::one_in`]).
-fn gather_in<const D: usize, K: Kernel<D>, I: Interaction<D>, const MIXED: bool>(
+/// [`gather_packed`] with the lane width fixed ([`Neighbourhood::one_in`]).
+fn gather_in<const D: usize, K: Kernel<D>, I: Interaction<D>, E: Send, const MIXED: bool>(
     nb: &Neighbourhood<'_, D, K>,
     inter: &I,
-    out: &mut [I::Out],
+    out: &mut [E],
+    len: usize,
+    put: impl Fn(I::Out, &mut [E]) + Sync,
 ) {
-    out.par_chunks_mut(CHUNK)
+    out.par_chunks_mut(CHUNK * len)
         .enumerate()
         .for_each(|(c, chunk)| {
-            for (k, o) in chunk.iter_mut().enumerate() {
-                *o = nb.one_in::<I, MIXED>(c * CHUNK + k, inter);
+            for (k, o) in chunk.chunks_exact_mut(len).enumerate() {
+                put(nb.one_in::<I, MIXED>(c * CHUNK + k, inter), o);
             }
         });
 }

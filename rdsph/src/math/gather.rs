@@ -95,14 +95,25 @@ pub fn records<R: Record<Real>, T: Lane, const W: usize>(
     out: &mut [T],
     map: impl Fn(usize, Lanes) -> Lanes,
 ) {
-    let len = R::LEN;
-    assert!(out.len() == len && W == T::WIDTH && js.iter().all(|&j| j < rows.len()));
-    let flat = fields(rows);
+    flat_records(fields(rows), R::LEN, js, out, map)
+}
+
+/// [`records`] of records of `len` values each, stored one after the other in `flat`.
+#[inline(always)]
+pub fn flat_records<T: Lane, const W: usize>(
+    flat: &[Real],
+    len: usize,
+    js: &[usize; W],
+    out: &mut [T],
+    map: impl Fn(usize, Lanes) -> Lanes,
+) {
+    let rows = flat.len() / len;
+    assert!(out.len() == len && W == T::WIDTH && js.iter().all(|&j| j < rows));
     let quad = |h: usize| -> [usize; LANES] { std::array::from_fn(|k| js[h * LANES + k]) };
     let mut q = 0;
     while q + 1 < len {
         (out[q], out[q + 1]) = T::from_quads(|h| {
-            // SAFETY: q + 1 < len, and every js[k] < rows.len() (asserted above)
+            // SAFETY: q + 1 < len, and every record js[k] is inside `flat` (asserted above)
             let (a, b) = unsafe { pair_of_four(flat, len, &quad(h), q) };
             (map(q, a), map(q + 1, b))
         });

@@ -10,7 +10,7 @@
 //! (relative 1e-7 of the largest terms); they are still identical for any thread count,
 //! as every sum keeps its fixed order.
 
-use super::gather::{self, Record};
+use super::gather;
 use super::{Lanes, Partials, Real, Scalar, LANES};
 use std::ops::{Add, AddAssign, Div, Mul, Neg, Sub, SubAssign};
 
@@ -97,10 +97,10 @@ pub trait Stored: Copy + Default + Send + Sync + 'static {
     fn from_real(x: Real) -> Self;
     /// The value as `f64` (exact).
     fn real(self) -> Real;
-    /// The records `js` of `rows` in lanes of `T`, `out[q]` field `q` (`W` the lane
-    /// width): [`crate::math::gather::records`] for `f64`; for `f32` lane by lane
-    /// ([`Lane::from_fn32`], no round trip through `f64`).
-    fn gather<R: Record<Self>, T: Lane, const W: usize>(rows: &[R], js: &[usize; W], out: &mut [T]);
+    /// The records `js` of `len` values each in `flat` (record after record) in lanes of
+    /// `T`, `out[q]` field `q` (`W` the lane width): [`crate::math::gather::flat_records`]
+    /// for `f64`; for `f32` lane by lane ([`Lane::from_fn32`], no round trip through `f64`).
+    fn gather<T: Lane, const W: usize>(flat: &[Self], len: usize, js: &[usize; W], out: &mut [T]);
 }
 
 impl Stored for Real {
@@ -113,12 +113,8 @@ impl Stored for Real {
         self
     }
     #[inline(always)]
-    fn gather<R: Record<Self>, T: Lane, const W: usize>(
-        rows: &[R],
-        js: &[usize; W],
-        out: &mut [T],
-    ) {
-        gather::records(rows, js, out, |_, x| x);
+    fn gather<T: Lane, const W: usize>(flat: &[Self], len: usize, js: &[usize; W], out: &mut [T]) {
+        gather::flat_records(flat, len, js, out, |_, x| x);
     }
 }
 
@@ -132,15 +128,10 @@ impl Stored for f32 {
         self as Real
     }
     #[inline(always)]
-    fn gather<R: Record<Self>, T: Lane, const W: usize>(
-        rows: &[R],
-        js: &[usize; W],
-        out: &mut [T],
-    ) {
+    fn gather<T: Lane, const W: usize>(flat: &[Self], len: usize, js: &[usize; W], out: &mut [T]) {
         // each record's fields as one slice (one bounds check per record, not per field)
-        let flat = gather::fields(rows);
-        let recs: [&[f32]; W] = js.map(|j| &flat[j * R::LEN..(j + 1) * R::LEN]);
-        for (q, o) in out.iter_mut().enumerate().take(R::LEN) {
+        let recs: [&[f32]; W] = js.map(|j| &flat[j * len..(j + 1) * len]);
+        for (q, o) in out.iter_mut().enumerate().take(len) {
             *o = T::from_fn32(|k| recs[k][q]);
         }
     }

@@ -15,7 +15,6 @@
 
 use super::Physics;
 use crate::boundary::{mirror, PairState};
-use crate::math::gather::{self, Record};
 use crate::math::{Lane, Lanes, Matrix, Partials, Real, Scalar, Stored, Vector, LANES};
 use crate::pairloop::{Interaction, Pair};
 use crate::particles::{Boundary, Fluid};
@@ -46,29 +45,79 @@ impl<const D: usize> Gradients<D> {
     }
 }
 
-/// The gradients the MUSCL reconstruction reads, `grad p` and the rows of `grad u`, of one
-/// particle (`T = Real`, or `f32` as stored in mixed precision, see [`Stored`]) or of
-/// several in lanes (`T = Lanes`, `Lanes32`).
+/// The gradients the MUSCL reconstruction reads (SCHEME.md section 5), of one particle
+/// (`T = Real`, or `f32` as stored in mixed precision, see [`Stored`]) or of several in
+/// lanes (`T = Lanes`, `Lanes32`): `grad p`, and of `grad u` only its rate of strain
+/// `S = (grad u + grad u^T)/2`.
+///
+/// The reconstruction needs the slope of the normal velocity `u . e` along the pair,
+/// `e . (grad u) x_ji`; with `x_ji = r e` that is `r e . (grad u) e`, in which the
+/// antisymmetric part of `grad u` (the rotation) cancels, so `e . S x_ji` is the same
+/// slope ([`Slopes::normal_velocity_change`]). The record holds `D + D(D+1)/2` values, 5
+/// in 2-D and 9 in 3-D, where the whole velocity gradient took 6 and 12 ([`Slopes::LEN`];
+/// [`SlopeField`] stores them without padding).
 #[derive(Clone, Copy, Debug)]
-#[repr(C)]
 pub struct Slopes<const D: usize, T = Real> {
     /// `grad p` (Pa/m).
     pub p: Vector<D, T>,
-    /// Row `a` is `grad u_a` (1/s).
-    pub u: [Vector<D, T>; D],
+    /// The diagonal of the rate of strain, `S_aa = du_a/dx_a` (1/s).
+    pub stretch: Vector<D, T>,
+    /// Its off-diagonal components `S_ab = (du_a/dx_b + du_b/dx_a)/2`, `a < b`, in the
+    /// order of [`shear_axes`], in the first `D(D-1)/2` slots (1 in 2-D, 3 in 3-D); the
+    /// others are zero (1/s).
+    pub shear: Vector<D, T>,
 }
 
-// SAFETY: `Slopes` is `repr(C)` over `Vector<D, E>` and `[Vector<D, E>; D]`, both
-// `repr(transparent)` arrays of `E`: `D + D * D` values of `E` in a row.
-unsafe impl<const D: usize, E: Copy> Record<E> for Slopes<D, E> {
-    const LEN: usize = D + D * D;
+/// The axis pairs `(a, b)`, `a < b`, of the off-diagonal strain components, in their
+/// order in [`Slopes::shear`]: `(0, 1)` in 2-D; `(0, 1), (0, 2), (1, 2)` in 3-D.
+pub const fn shear_axes<const D: usize>() -> &'static [(usize, usize)] {
+    const AXES: &[(usize, usize)] = &[(0, 1), (0, 2), (1, 2)];
+    assert!(
+        D <= 3,
+        "the strain's off-diagonals fit a vector of D slots only up to 3-D"
+    );
+    AXES.split_at(D * D.saturating_sub(1) / 2).0
+}
+
+impl<const D: usize, T: Copy> Slopes<D, T> {
+    /// Stored values per particle: `D + D(D+1)/2`.
+    pub const LEN: usize = D + D + shear_axes::<D>().len();
+
+    /// The record from its [`Slopes::LEN`] values, in the order `p`, `stretch`, `shear`.
+    #[inline(always)]
+    pub fn unpack(v: &[T], zero: T) -> Self {
+        let v = &v[..Self::LEN];
+        let ns = shear_axes::<D>().len();
+        Slopes {
+            p: Vector(std::array::from_fn(|a| v[a])),
+            stretch: Vector(std::array::from_fn(|a| v[D + a])),
+            shear: Vector(std::array::from_fn(|k| {
+                if k < ns {
+                    v[2 * D + k]
+                } else {
+                    zero
+                }
+            })),
+        }
+    }
+
+    /// Writes the record's [`Slopes::LEN`] values into `out`, in the order of
+    /// [`Slopes::unpack`].
+    #[inline(always)]
+    pub fn pack(&self, out: &mut [T]) {
+        let out = &mut out[..Self::LEN];
+        out[..D].copy_from_slice(&self.p.0);
+        out[D..2 * D].copy_from_slice(&self.stretch.0);
+        out[2 * D..].copy_from_slice(&self.shear.0[..shear_axes::<D>().len()]);
+    }
 }
 
 impl<const D: usize, S: Stored> Default for Slopes<D, S> {
     fn default() -> Self {
         Slopes {
             p: Vector([S::default(); D]),
-            u: [Vector([S::default(); D]); D],
+            stretch: Vector([S::default(); D]),
+            shear: Vector([S::default(); D]),
         }
     }
 }
@@ -79,18 +128,26 @@ impl<const D: usize, S: Stored> From<Gradients<D>> for Slopes<D, S> {
         let s = Slopes::of(&g);
         Slopes {
             p: Vector(s.p.0.map(S::from_real)),
-            u: s.u.map(|row| Vector(row.0.map(S::from_real))),
+            stretch: Vector(s.stretch.0.map(S::from_real)),
+            shear: Vector(s.shear.0.map(S::from_real)),
         }
     }
 }
 
 impl<const D: usize> Slopes<D> {
-    /// The slopes of `g`.
+    /// The slopes of `g`: its pressure gradient and the rate of strain of its velocity
+    /// gradient.
     #[inline(always)]
     pub fn of(g: &Gradients<D>) -> Self {
+        let u = &g.u.0;
+        let mut shear = Vector::zero();
+        for (k, &(a, b)) in shear_axes::<D>().iter().enumerate() {
+            shear[k] = 0.5 * (u[a][b] + u[b][a]);
+        }
         Slopes {
             p: g.p,
-            u: g.u.rows(),
+            stretch: Vector(std::array::from_fn(|a| u[a][a])),
+            shear,
         }
     }
 }
@@ -101,7 +158,8 @@ impl<const D: usize, S: Stored> Slopes<D, S> {
     pub fn real(&self) -> Slopes<D> {
         Slopes {
             p: Vector(self.p.0.map(S::real)),
-            u: self.u.map(|row| Vector(row.0.map(S::real))),
+            stretch: Vector(self.stretch.0.map(S::real)),
+            shear: Vector(self.shear.0.map(S::real)),
         }
     }
 }
@@ -109,14 +167,12 @@ impl<const D: usize, S: Stored> Slopes<D, S> {
 impl<const D: usize, T: Lane> Slopes<D, T> {
     /// The stored slopes of particles `js` (`W` the lane width), one per lane.
     #[inline(always)]
-    pub fn of_particles<S: Stored, const W: usize>(g: &[Slopes<D, S>], js: &[usize; W]) -> Self {
+    pub fn of_particles<S: Stored, const W: usize>(g: &SlopeField<D, S>, js: &[usize; W]) -> Self {
         debug_assert_eq!(W, T::WIDTH);
-        let mut out = Slopes {
-            p: Vector([T::ZERO; D]),
-            u: [Vector([T::ZERO; D]); D],
-        };
-        S::gather(g, js, gather::fields_mut(&mut out));
-        out
+        // `LEN` is at most 9 (3-D)
+        let mut v = [T::ZERO; 9];
+        S::gather(&g.values, Self::LEN, js, &mut v[..Self::LEN]);
+        Self::unpack(&v, T::ZERO)
     }
     /// The one particle's stored slopes `s` in every lane.
     #[inline(always)]
@@ -124,8 +180,92 @@ impl<const D: usize, T: Lane> Slopes<D, T> {
         let s = s.real();
         Slopes {
             p: Vector::lift(&s.p),
-            u: s.u.map(|row| Vector::lift(&row)),
+            stretch: Vector::lift(&s.stretch),
+            shear: Vector::lift(&s.shear),
         }
+    }
+}
+
+impl<const D: usize, T: Scalar> Slopes<D, T> {
+    /// The change of the normal velocity `u . e` over `x_ji` by these slopes,
+    /// `e . S x_ji`, from the pair's [`Dyad`] (the same as `e . (grad u) x_ji`, see the
+    /// type's docs).
+    #[inline(always)]
+    pub fn normal_velocity_change(&self, d: &Dyad<D, T>) -> T {
+        let mut s = self.stretch.dot(&d.diag);
+        for k in 0..shear_axes::<D>().len() {
+            s = self.shear[k].mul_add(d.off[k], s);
+        }
+        s
+    }
+}
+
+/// The symmetric products of a pair's unit vector `e` and separation `x_ji` that the
+/// strain rate is contracted with: `diag_a = e_a x_a` and, for the axes `(a, b)` of
+/// [`shear_axes`], `off_k = e_a x_b + e_b x_a`. Formed once per pair for both particles'
+/// slopes, and bitwise the same seen from `j` (`-e`, `-x_ji`).
+#[derive(Clone, Copy, Debug)]
+pub struct Dyad<const D: usize, T = Real> {
+    diag: Vector<D, T>,
+    off: Vector<D, T>,
+}
+
+impl<const D: usize, T: Scalar> Dyad<D, T> {
+    /// The products of `e` and `x_ji`.
+    #[inline(always)]
+    pub fn of(e: &Vector<D, T>, x_ji: &Vector<D, T>) -> Self {
+        let mut off = Vector::zero();
+        for (k, &(a, b)) in shear_axes::<D>().iter().enumerate() {
+            off[k] = e[b].mul_add(x_ji[a], e[a] * x_ji[b]);
+        }
+        Dyad {
+            diag: Vector(std::array::from_fn(|a| e[a] * x_ji[a])),
+            off,
+        }
+    }
+}
+
+/// The slopes of every fluid particle, [`Slopes::LEN`] values of `S` each, one after the
+/// other without padding: 40 bytes per particle in 2-D in `f64`, 20 in `f32`.
+#[derive(Clone, Debug, Default)]
+pub struct SlopeField<const D: usize, S = Real> {
+    values: Vec<S>,
+}
+
+impl<const D: usize, S: Stored> SlopeField<D, S> {
+    /// Number of particles.
+    pub fn len(&self) -> usize {
+        self.values.len() / Slopes::<D, S>::LEN
+    }
+    /// True when it holds no particle.
+    pub fn is_empty(&self) -> bool {
+        self.values.is_empty()
+    }
+    /// Particle `i`'s slopes.
+    #[inline(always)]
+    pub fn get(&self, i: usize) -> Slopes<D, S> {
+        let len = Slopes::<D, S>::LEN;
+        Slopes::unpack(&self.values[i * len..(i + 1) * len], S::default())
+    }
+    /// Holds `n` particles (new ones zero).
+    pub fn resize(&mut self, n: usize) {
+        self.values.resize(n * Slopes::<D, S>::LEN, S::default());
+    }
+    /// The stored values, particle after particle, to write.
+    pub fn values_mut(&mut self) -> &mut [S] {
+        &mut self.values
+    }
+}
+
+impl<const D: usize, S: Stored> FromIterator<Slopes<D, S>> for SlopeField<D, S> {
+    fn from_iter<I: IntoIterator<Item = Slopes<D, S>>>(records: I) -> Self {
+        let mut values = Vec::new();
+        for s in records {
+            let at = values.len();
+            values.resize(at + Slopes::<D, S>::LEN, S::default());
+            s.pack(&mut values[at..]);
+        }
+        SlopeField { values }
     }
 }
 
@@ -138,7 +278,8 @@ pub fn correction_inverse<const D: usize>(m: &Matrix<D>) -> Option<Matrix<D>> {
 
 /// The gradient sweep. It writes a record `O` per particle: the whole [`Gradients`] (the
 /// default, for the `div u` diagnostics) or only the [`Slopes`] that MUSCL reads (the
-/// solver's sweep: 48 bytes per particle in 2-D instead of 64).
+/// solver's sweep, into a [`SlopeField`] through [`crate::pairloop::gather_packed`]: 40
+/// bytes per particle in 2-D instead of 64).
 pub struct GradientSweep<'a, const D: usize, O = Gradients<D>> {
     /// Fluid state.
     pub fluid: &'a Fluid<D>,
@@ -339,6 +480,52 @@ mod tests {
             b.extend([g.fill.to_bits(), g.corrected as u64]);
             b
         });
+    }
+
+    /// A velocity gradient with rotation: the strain rate's slope of `u . e` along a pair
+    /// is that of the whole gradient, `e . (grad u) x_ji`, the same bitwise seen from `j`,
+    /// and the record packs to `D + D(D+1)/2` values and back.
+    fn strain_slope_is_the_gradients<const D: usize>() {
+        let mut state = 0x5eed_u64 + D as u64;
+        let mut uniform = |lo: Real, hi: Real| {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            lo + (hi - lo) * ((state >> 11) as Real / (1u64 << 53) as Real)
+        };
+        for _ in 0..200 {
+            let g = Gradients::<D> {
+                p: Vector(std::array::from_fn(|_| uniform(-1e4, 1e4))),
+                u: Matrix(std::array::from_fn(|_| {
+                    std::array::from_fn(|_| uniform(-50.0, 50.0))
+                })),
+                corrected: true,
+                fill: 1.0,
+            };
+            let x_ji = Vector::<D>(std::array::from_fn(|_| uniform(-0.01, 0.01)));
+            let e = x_ji.normalized();
+            let s = Slopes::of(&g);
+            let change = s.normal_velocity_change(&Dyad::of(&e, &x_ji));
+            let whole = e.dot(&g.u.mul_vec(&x_ji));
+            let scale = 50.0 * 0.01 * D as Real;
+            assert!((change - whole).abs() < 1e-14 * scale, "{change} {whole}");
+            let seen_from_j = s.normal_velocity_change(&Dyad::of(&-e, &-x_ji));
+            assert_eq!(seen_from_j.to_bits(), change.to_bits());
+            let mut v = vec![0.0; Slopes::<D>::LEN];
+            s.pack(&mut v);
+            let back = Slopes::<D>::unpack(&v, 0.0);
+            assert_eq!(
+                (back.p.0, back.stretch.0, back.shear.0),
+                (s.p.0, s.stretch.0, s.shear.0)
+            );
+        }
+        assert_eq!(Slopes::<D>::LEN, D + D * (D + 1) / 2);
+    }
+
+    #[test]
+    fn strain_slope_is_the_gradients_slope() {
+        strain_slope_is_the_gradients::<2>();
+        strain_slope_is_the_gradients::<3>();
     }
 
     #[test]

@@ -29,7 +29,7 @@ use crate::boundary::PairState;
 use crate::eos::Tait;
 use crate::kernel::Kernel;
 use crate::math::{Lane, Partials, Real, Scalar, Stored, Vector};
-use crate::pairloop::{gather, wall_loads, Neighbourhood, Pair, Precision};
+use crate::pairloop::{gather, gather_packed, wall_loads, Neighbourhood, Pair, Precision};
 use crate::particles::{Boundary, Fluid};
 use serde::{Deserialize, Serialize};
 
@@ -182,11 +182,11 @@ pub enum Scheme {
 pub struct Workspace<const D: usize> {
     /// Corrected gradients of every fluid particle, the slopes MUSCL reads (Riemann
     /// schemes with MUSCL, double precision).
-    pub gradients: Vec<gradient::Slopes<D>>,
+    pub gradients: gradient::SlopeField<D>,
     /// The same slopes stored in `f32`, for the Riemann schemes in mixed precision: their
     /// `f32` lanes round each slope to `f32` anyway, so this changes no result and halves
-    /// the record (24 bytes per particle in 2-D instead of 48). One of the two is filled.
-    pub gradients32: Vec<gradient::Slopes<D, f32>>,
+    /// the record (20 bytes per particle in 2-D instead of 40). One of the two is filled.
+    pub gradients32: gradient::SlopeField<D, f32>,
     /// Wall-clock seconds spent in gradient sweeps so far.
     pub gradient_seconds: f64,
     /// Wall-clock seconds spent in force sweeps so far.
@@ -196,24 +196,24 @@ pub struct Workspace<const D: usize> {
 /// The stored type of the MUSCL slopes with its [`Workspace`] buffer: `f64` in
 /// [`Workspace::gradients`], `f32` in [`Workspace::gradients32`].
 trait SlopeBuffer: Stored {
-    fn slopes<const D: usize>(work: &Workspace<D>) -> &[gradient::Slopes<D, Self>];
-    fn slopes_mut<const D: usize>(work: &mut Workspace<D>) -> &mut Vec<gradient::Slopes<D, Self>>;
+    fn slopes<const D: usize>(work: &Workspace<D>) -> &gradient::SlopeField<D, Self>;
+    fn slopes_mut<const D: usize>(work: &mut Workspace<D>) -> &mut gradient::SlopeField<D, Self>;
 }
 
 impl SlopeBuffer for Real {
-    fn slopes<const D: usize>(work: &Workspace<D>) -> &[gradient::Slopes<D>] {
+    fn slopes<const D: usize>(work: &Workspace<D>) -> &gradient::SlopeField<D> {
         &work.gradients
     }
-    fn slopes_mut<const D: usize>(work: &mut Workspace<D>) -> &mut Vec<gradient::Slopes<D>> {
+    fn slopes_mut<const D: usize>(work: &mut Workspace<D>) -> &mut gradient::SlopeField<D> {
         &mut work.gradients
     }
 }
 
 impl SlopeBuffer for f32 {
-    fn slopes<const D: usize>(work: &Workspace<D>) -> &[gradient::Slopes<D, f32>] {
+    fn slopes<const D: usize>(work: &Workspace<D>) -> &gradient::SlopeField<D, f32> {
         &work.gradients32
     }
-    fn slopes_mut<const D: usize>(work: &mut Workspace<D>) -> &mut Vec<gradient::Slopes<D, f32>> {
+    fn slopes_mut<const D: usize>(work: &mut Workspace<D>) -> &mut gradient::SlopeField<D, f32> {
         &mut work.gradients32
     }
 }
@@ -270,8 +270,15 @@ impl Scheme {
             let sweep = gradient::GradientSweep::new(fluid, boundary, phys);
             let t = std::time::Instant::now();
             let slopes = S::slopes_mut(work);
-            slopes.resize(fluid.len(), gradient::Slopes::default());
-            gather(nb, &sweep, slopes);
+            slopes.resize(fluid.len());
+            let put = |s: gradient::Slopes<D, S>, out: &mut [S]| s.pack(out);
+            gather_packed(
+                nb,
+                &sweep,
+                slopes.values_mut(),
+                gradient::Slopes::<D, S>::LEN,
+                put,
+            );
             work.gradient_seconds += t.elapsed().as_secs_f64();
         }
         let forces = self.riemann_forces::<D, S>(params, fluid, boundary, phys, work);

@@ -17,9 +17,10 @@
 //! seen from `j` gives exactly the swapped states: `(phi_L, phi_R)(j, i) = (phi_R, phi_L)(i, j)`.
 //!
 //! The R-div(u) scheme reconstructs `p` and the normal velocity `u . e`; the gradient of
-//! `u . e` is `(grad u)^T e` ([`normal_velocity_gradient`]), so its slope along `x_ji` is
-//! `e . (grad u) x_ji`. Densities are rebuilt from the reconstructed pressures with the
-//! inverse EOS ([`crate::eos::Tait::density`]). Wall pairs are not reconstructed.
+//! `u . e` is `(grad u)^T e`, so its slope along `x_ji` is `e . (grad u) x_ji`, which only
+//! the rate of strain enters ([`super::gradient::Slopes::normal_velocity_change`]).
+//! Densities are rebuilt from the reconstructed pressures with the inverse EOS
+//! ([`crate::eos::Tait::density`]). Wall pairs are not reconstructed.
 
 use crate::math::{Real, Scalar, Vector};
 
@@ -53,9 +54,14 @@ pub fn reconstruct<const D: usize, T: Scalar>(
     grad_j: &Vector<D, T>,
     x_ji: &Vector<D, T>,
 ) -> (T, T) {
+    reconstruct_along(phi_i, phi_j, grad_i.dot(x_ji), grad_j.dot(x_ji))
+}
+
+/// [`reconstruct`] from the changes `a_i = gradhat(phi)_i . x_ji` and `a_j =
+/// gradhat(phi)_j . x_ji` the two gradients give over the pair.
+#[inline(always)]
+pub fn reconstruct_along<T: Scalar>(phi_i: T, phi_j: T, a_i: T, a_j: T) -> (T, T) {
     let delta = phi_j - phi_i;
-    let a_i = grad_i.dot(x_ji);
-    let a_j = grad_j.dot(x_ji);
     let (ai_delta, aj_delta) = (a_i * delta, a_j * delta);
     // the limiter's switch, `a delta > 0`, as selects
     let one = T::splat(1.0);
@@ -79,24 +85,11 @@ pub fn reconstruct<const D: usize, T: Scalar>(
     (l, r)
 }
 
-/// Gradient of the normal velocity `u . e` from the velocity gradient `grad_u` given by
-/// its rows (row `a` is `grad u_a`, 1/s): `(grad u)^T e` (1/s).
-#[inline(always)]
-pub fn normal_velocity_gradient<const D: usize, T: Scalar>(
-    grad_u: &[Vector<D, T>; D],
-    e: &Vector<D, T>,
-) -> Vector<D, T> {
-    let mut g = Vector::zero();
-    for a in 0..D {
-        g += grad_u[a] * e[a];
-    }
-    g
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::math::Matrix;
+    use crate::scheme::gradient::{Dyad, Gradients, Slopes};
 
     #[test]
     fn vanleer_is_symmetric_odd_and_limits() {
@@ -161,12 +154,18 @@ mod tests {
         let b = Vector([0.2, -0.1]);
         let u = |x: &Vector<2>| a.mul_vec(x) + b;
         let e = xji.normalized();
-        let g = normal_velocity_gradient(&a.rows(), &e);
-        let (ul, ur) = reconstruct(u(&xi).dot(&e), u(&xj).dot(&e), &g, &g, &xji);
+        let grad = Gradients {
+            p: gp,
+            u: a,
+            corrected: true,
+            fill: 1.0,
+        };
+        let du = Slopes::of(&grad).normal_velocity_change(&Dyad::of(&e, &xji));
+        let (ul, ur) = reconstruct_along(u(&xi).dot(&e), u(&xj).dot(&e), du, du);
         assert!((ul - u(&mid).dot(&e)).abs() < 1e-14);
         assert!((ur - u(&mid).dot(&e)).abs() < 1e-14);
         // the slope of u . e along x_ji is e . (grad u) x_ji
-        assert!((g.dot(&xji) - e.dot(&a.mul_vec(&xji))).abs() < 1e-15);
+        assert!((du - e.dot(&a.mul_vec(&xji))).abs() < 1e-15);
     }
 
     #[test]

@@ -23,8 +23,8 @@
 //! grad_i W_ij` is antisymmetric because `P*(i, j) = P*(j, i)`; the MUSCL states of the pair
 //! seen from `j` are exactly the swapped ones, so this holds bitwise.
 
-use super::gradient::Slopes;
-use super::muscl::{normal_velocity_gradient, reconstruct};
+use super::gradient::{Dyad, SlopeField, Slopes};
+use super::muscl::{reconstruct, reconstruct_along};
 use super::riemann::{intermediate_velocity_with, star_with, Beta, Side};
 use super::{viscous_acceleration, ForceSums, Physics, Rate};
 use crate::boundary::{mirror, PairState};
@@ -142,12 +142,12 @@ pub fn muscl_sides<const D: usize, T: Scalar>(
     let e = *x_ji * (b_ij * inv_all);
     let inv = r * inv_all; // 1/((p_i + B)(p_j + B))
     let (p_l, p_r) = reconstruct(si.p, sj.p, &gi.p, &gj.p, x_ji);
-    let (u_l, u_r) = reconstruct(
+    let dyad = Dyad::of(&e, x_ji);
+    let (u_l, u_r) = reconstruct_along(
         si.v.dot(&e),
         sj.v.dot(&e),
-        &normal_velocity_gradient(&gi.u, &e),
-        &normal_velocity_gradient(&gj.u, &e),
-        x_ji,
+        gi.normal_velocity_change(&dyad),
+        gj.normal_velocity_change(&dyad),
     );
     let sides = (
         Side {
@@ -237,7 +237,7 @@ pub struct Forces<'a, const D: usize, S = Real> {
     /// Boundary particles.
     pub boundary: &'a Boundary<D>,
     /// Corrected gradients of every fluid particle, for MUSCL; `None` for first order.
-    pub gradients: Option<&'a [Slopes<D, S>]>,
+    pub gradients: Option<&'a SlopeField<D, S>>,
     /// Riemann solver dissipation.
     pub beta: Beta,
     /// Divergence cleaning; `None` for the Riemann-only scheme.
@@ -337,7 +337,7 @@ impl<const D: usize, S: Stored> Interaction<D> for Forces<'_, D, S> {
     #[inline(always)]
     fn init(&self, i: usize) -> Sums<D> {
         let si = PairState::of_fluid(self.fluid, i);
-        let slopes = self.gradients.map(|g| g[i]);
+        let slopes = self.gradients.map(|g| g.get(i));
         Sums {
             si,
             si_lanes: PairState::splat(&si),
@@ -357,7 +357,7 @@ impl<const D: usize, S: Stored> Interaction<D> for Forces<'_, D, S> {
         // states differ by the hydrostatic head rho0 g . (x_j - x_i)
         let (sides, dp_eq, e) = match self.gradients {
             Some(g) => {
-                let (gi, gj) = (g[i].real(), g[j].real());
+                let (gi, gj) = (g.get(i).real(), g.get(j).real());
                 let (sides, e) = muscl_sides(&si, &sj, &gi, &gj, &x_ji, pair.r, &self.phys.eos);
                 (sides, 0.0, e)
             }
@@ -604,11 +604,14 @@ mod tests {
         ] {
             let phys = setup.phys(viscosity);
             let sweep = GradientSweep::new(&fluid, &boundary, &phys);
-            let gradients: Vec<Slopes<D>> = gather_vec(&setup.neighbourhood(), &sweep);
+            let gradients: SlopeField<D> =
+                gather_vec::<D, _, GradientSweep<D, Slopes<D>>>(&setup.neighbourhood(), &sweep)
+                    .into_iter()
+                    .collect();
             let forces = Forces {
                 fluid: &fluid,
                 boundary: &boundary,
-                gradients: muscl.then_some(&gradients[..]),
+                gradients: muscl.then_some(&gradients),
                 beta,
                 cleaning: cleaning.then(Cleaning::default),
                 phys: &phys,
@@ -641,11 +644,14 @@ mod tests {
         use crate::pairloop::gather_vec;
         use crate::scheme::gradient::GradientSweep;
         let sweep = GradientSweep::new(fluid, boundary, phys);
-        let gradients: Vec<Slopes<D, S>> = gather_vec(nb, &sweep);
+        let gradients: SlopeField<D, S> =
+            gather_vec::<D, _, GradientSweep<D, Slopes<D, S>>>(nb, &sweep)
+                .into_iter()
+                .collect();
         let forces = Forces {
             fluid,
             boundary,
-            gradients: muscl.then_some(&gradients[..]),
+            gradients: muscl.then_some(&gradients),
             beta: Beta::Limited { eta: 3.0 },
             cleaning: cleaning.then(Cleaning::default),
             phys,
