@@ -353,7 +353,8 @@ pub struct RunResult {
     pub timings: Timings,
     /// The same as shares of `wall_seconds`.
     pub shares: Shares,
-    /// `VmHWM` of `/proc/self/status` after the run (bytes); see `peak_rss_scope`.
+    /// `VmHWM` of `/proc/self/status` at the end of the run, before the pairs are
+    /// counted (bytes); see `peak_rss_scope`.
     pub peak_rss_bytes: Option<u64>,
     /// `peak_rss_bytes` over the fluid and boundary particles.
     pub peak_rss_bytes_per_particle: Option<f64>,
@@ -488,13 +489,15 @@ struct Measured {
     sweeps: u32,
     list_builds: u64,
     timings: Timings,
+    /// Peak resident set size at the end of the run (bytes).
+    rss: Option<u64>,
 }
 
 impl Measured {
     fn into_run(self, threads: usize, scoped: bool) -> RunResult {
         let per_second = |x: f64| if self.wall > 0.0 { x / self.wall } else { 0.0 };
         let pairs = (self.pairs.0 + self.pairs.1) as f64;
-        let rss = peak_rss_bytes();
+        let rss = self.rss;
         let all = (self.particles + self.boundary_particles).max(1) as f64;
         RunResult {
             threads,
@@ -538,6 +541,9 @@ fn measure<const D: usize>(case: &Case, w: &Workload) -> Result<Measured> {
     let t1 = Instant::now();
     advance(&mut sim, w.length).map_err(|e| anyhow!("{}: unstable: {e}", w.name))?;
     let wall = t1.elapsed().as_secs_f64();
+    // the run's peak, before `count_pairs` builds grids of its own (about 6 B per
+    // particle of the 2-D dam break that the run itself never holds)
+    let rss = peak_rss_bytes();
     Ok(Measured {
         particles: sim.fluid.len() + sim.lost as usize,
         boundary_particles: sim.boundary.len(),
@@ -549,6 +555,7 @@ fn measure<const D: usize>(case: &Case, w: &Workload) -> Result<Measured> {
         sweeps: sweeps_per_step(case),
         list_builds: sim.list_builds - builds,
         timings: minus(&sim.timings(), &before),
+        rss,
     })
 }
 
