@@ -158,7 +158,32 @@ struct PlotArgs {
     output: Option<PathBuf>,
 }
 
+/// Makes glibc's allocator return every large buffer (128 KiB or more) to the system when
+/// it is freed. By default its threshold for that rises to the size of the largest buffer
+/// freed so far, and buffers below it then stay in the heap after they are freed: a run
+/// that frees and allocates again the MUSCL slopes and the grid's order at each list
+/// rebuild (see `rdsph::neighbours::CellGrid::mark_sorted`) could then hold a second copy
+/// of them for the rest of the run (1.6 MB in the 80,000-particle dam break).
+#[cfg(all(target_os = "linux", target_env = "gnu"))]
+fn return_large_buffers() {
+    extern "C" {
+        fn mallopt(param: std::ffi::c_int, value: std::ffi::c_int) -> std::ffi::c_int;
+    }
+    /// glibc's `M_MMAP_THRESHOLD`; setting it also fixes it (no dynamic threshold).
+    const M_MMAP_THRESHOLD: std::ffi::c_int = -3;
+    // SAFETY: mallopt only changes the allocator's tuning; it takes no pointers, and no
+    // other thread allocates yet.
+    unsafe {
+        mallopt(M_MMAP_THRESHOLD, 128 * 1024);
+    }
+}
+
+/// Other allocators return large buffers by themselves or have no such setting.
+#[cfg(not(all(target_os = "linux", target_env = "gnu")))]
+fn return_large_buffers() {}
+
 fn main() {
+    return_large_buffers();
     let cli = Cli::parse();
     let code = match cli.command {
         Command::Run(a) => cmd_run(a),

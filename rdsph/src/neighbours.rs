@@ -22,10 +22,13 @@ pub struct CellGrid<const D: usize> {
     dims: [usize; D],
     /// `start[c]..start[c+1]` is the range of `order` holding the points of cell `c`.
     start: Vec<u32>,
-    /// Point indices sorted by cell.
+    /// Point indices sorted by cell; empty when `sorted`.
     order: Vec<u32>,
-    /// `order` is the identity: the points are stored in cell order, so a range of the
-    /// sorted order is a range of point indices (the pair loops then skip the indirection).
+    /// Number of points.
+    points: usize,
+    /// The points are stored in cell order, so a range of the sorted order is a range of
+    /// point indices (the pair loops then skip the indirection), and the order, the
+    /// identity, is not kept (4 bytes per point less between list builds).
     sorted: bool,
 }
 
@@ -39,6 +42,7 @@ impl<const D: usize> CellGrid<D> {
             dims: [1; D],
             start: Vec::new(),
             order: Vec::new(),
+            points: 0,
             sorted: false,
         };
         grid.rebuild(points, cell);
@@ -75,6 +79,7 @@ impl<const D: usize> CellGrid<D> {
         for c in 0..ncell {
             start[c + 1] += start[c];
         }
+        self.points = points.len();
         self.order.clear();
         self.order.resize(points.len(), 0);
         for (i, x) in points.iter().enumerate() {
@@ -86,6 +91,9 @@ impl<const D: usize> CellGrid<D> {
         start[0] = 0;
         self.start = start;
         self.sorted = self.order.iter().enumerate().all(|(k, &o)| k == o as usize);
+        if self.sorted {
+            self.order = Vec::new();
+        }
     }
 
     /// The grid over `points` with the given origin and cells along each axis (a
@@ -100,6 +108,7 @@ impl<const D: usize> CellGrid<D> {
             dims,
             start: Vec::new(),
             order: Vec::new(),
+            points: 0,
             sorted: false,
         };
         grid.sort(points);
@@ -133,11 +142,12 @@ impl<const D: usize> CellGrid<D> {
 
     /// Makes this the grid of the same points after they were reordered by
     /// [`CellGrid::order`] (point `order[k]` moved to index `k`): the cells keep their
-    /// ranges and the order becomes the identity.
+    /// ranges and the order becomes the identity, which is dropped. The next
+    /// [`CellGrid::rebuild`] allocates it again: the lists are rebuilt every few dozen
+    /// steps, and the memory peak is in the sweeps between (see
+    /// [`crate::simulation::Simulation::evaluate`]).
     pub fn mark_sorted(&mut self) {
-        for (k, o) in self.order.iter_mut().enumerate() {
-            *o = k as u32;
-        }
+        self.order = Vec::new();
         self.sorted = true;
     }
 
@@ -152,7 +162,8 @@ impl<const D: usize> CellGrid<D> {
     }
 
     /// Point indices in cell order. Reordering the particle arrays by this permutation makes
-    /// every cell a contiguous block of memory.
+    /// every cell a contiguous block of memory. Empty when the points are already in cell
+    /// order ([`CellGrid::is_sorted`]).
     pub fn order(&self) -> &[u32] {
         &self.order
     }
@@ -185,8 +196,12 @@ impl<const D: usize> CellGrid<D> {
     #[inline(always)]
     pub fn for_each_candidate(&self, x: &Vector<D>, mut f: impl FnMut(usize)) {
         self.for_each_range(x, |first, last| {
-            for &j in &self.order[first..last] {
-                f(j as usize);
+            if self.sorted {
+                (first..last).for_each(&mut f);
+            } else {
+                for &j in &self.order[first..last] {
+                    f(j as usize);
+                }
             }
         });
     }
@@ -195,7 +210,7 @@ impl<const D: usize> CellGrid<D> {
     /// neighbours of `x` (one per row of cells: 3 in 2-D, 9 in 3-D), in a fixed order.
     #[inline(always)]
     pub fn for_each_range(&self, x: &Vector<D>, mut f: impl FnMut(usize, usize)) {
-        if self.order.is_empty() {
+        if self.points == 0 {
             return;
         }
         let c = self.coords(x);
@@ -687,17 +702,24 @@ mod tests {
             .collect()
     }
 
+    /// The grid's neighbour sets against brute force, for the points as given and for the
+    /// same points in cell order, whose grid keeps no order (the walks over index ranges).
     fn compare<const D: usize>(pts: &[Vector<D>], radius: Real) {
         let g = CellGrid::build(pts, radius);
-        let mut total = 0;
-        for x in pts {
-            let mut a = g.neighbours_of(pts, x, radius);
-            a.sort_unstable();
-            let b = brute(pts, x, radius);
-            total += b.len();
-            assert_eq!(a, b, "neighbour sets differ at {:?}", x);
+        let sorted: Vec<Vector<D>> = g.order().iter().map(|&k| pts[k as usize]).collect();
+        let gs = CellGrid::build(&sorted, radius);
+        assert!(!g.is_sorted() && gs.is_sorted() && gs.order().is_empty());
+        for (pts, g) in [(pts, &g), (&sorted[..], &gs)] {
+            let mut total = 0;
+            for x in pts {
+                let mut a = g.neighbours_of(pts, x, radius);
+                a.sort_unstable();
+                let b = brute(pts, x, radius);
+                total += b.len();
+                assert_eq!(a, b, "neighbour sets differ at {:?}", x);
+            }
+            assert!(total > pts.len(), "test must exercise real neighbours");
         }
-        assert!(total > pts.len(), "test must exercise real neighbours");
     }
 
     #[test]

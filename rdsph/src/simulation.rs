@@ -502,6 +502,10 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
             self.wall_grid.rebuild(&self.boundary.x, self.cell());
         }
         if !self.lists_cover() {
+            // the grid's order (4 bytes per particle, dropped once the fluid is sorted)
+            // takes the place of the MUSCL slopes, which every evaluation recomputes: the
+            // rebuild stays below the memory peak of the sweeps
+            self.work.release_slopes();
             // walk memory in cell order: reorder the fluid (and the half-step state the
             // second kick needs) by the grid of the new positions, so that the pair loops
             // read each row of cells as one contiguous range of the arrays

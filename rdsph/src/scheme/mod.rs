@@ -193,6 +193,15 @@ pub struct Workspace<const D: usize> {
     pub force_seconds: f64,
 }
 
+impl<const D: usize> Workspace<D> {
+    /// Frees the slopes. Each rate evaluation computes them before it reads them, so this
+    /// changes no result; it makes room while the neighbour lists are rebuilt.
+    pub fn release_slopes(&mut self) {
+        self.gradients = Default::default();
+        self.gradients32 = Default::default();
+    }
+}
+
 /// The stored type of the MUSCL slopes with its [`Workspace`] buffer: `f64` in
 /// [`Workspace::gradients`], `f32` in [`Workspace::gradients32`].
 trait SlopeBuffer: Stored {
