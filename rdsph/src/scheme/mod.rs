@@ -195,7 +195,10 @@ pub struct Workspace<const D: usize> {
 
 impl<const D: usize> Workspace<D> {
     /// Frees the slopes. Each rate evaluation computes them before it reads them, so this
-    /// changes no result; it makes room while the neighbour lists are rebuilt.
+    /// changes no result; it makes room while the neighbour lists are rebuilt. (With
+    /// glibc the freed buffer goes back to the system only above its mmap threshold,
+    /// which the `rdsph` binary fixes at 128 KiB; a program that embeds the library keeps
+    /// glibc's dynamic threshold unless it sets one.)
     pub fn release_slopes(&mut self) {
         self.gradients = Default::default();
         self.gradients32 = Default::default();
