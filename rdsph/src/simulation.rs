@@ -393,8 +393,10 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
         let mut boundary = setup.boundary;
         // walls in cell order too, once: they move only as bodies or moving walls
         let mut wall_grid = CellGrid::build(&boundary.x, cell);
-        boundary.permute(wall_grid.order());
-        wall_grid.mark_sorted();
+        if !wall_grid.is_sorted() {
+            boundary.permute(wall_grid.order());
+            wall_grid.mark_sorted();
+        }
         let mut fluid = setup.fluid;
         fluid.shrink_to_fit();
         let fluid_grid = CellGrid::build(&fluid.x, cell);

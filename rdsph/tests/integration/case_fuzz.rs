@@ -56,6 +56,22 @@ fn lay_out(case: &Case) {
     );
 }
 
+/// A body alone, whose 14 wall particles are laid out in cell order already (their grid
+/// keeps no order to permute them by): found by `structured_cases_are_rejected_cleanly_or_laid_out`.
+#[test]
+fn walls_already_in_cell_order_are_laid_out() {
+    let text = "dimension = 2\ndx = 0.06564622483975109\nu_ref = 0.1\nend_time = 0.01\n\
+        [limits]\nmax_particles = 20000\nmax_grid_cells = 1000000\n\
+        [domain]\nmin = [0.0, 0.0]\nmax = [1.0, 1.0]\n\
+        [[fluid]]\nbox = { min = [0.0, 0.0], max = [0.4, 0.4] }\n\
+        [[body]]\nname = \"b\"\nbox = { min = [0.45142626102824934, 0.3894669481060586], \
+        max = [0.6832399536902435, 0.589494776557387] }\nmass = 0.1\n";
+    let case = parse(text, "fuzz.toml", "fuzz", &[]).expect("the case is valid");
+    let sim = Simulation::<2, WendlandC2<2>>::new(&case, "fuzz.toml").expect("it lays out");
+    assert_eq!(sim.boundary.x.len(), 14);
+    lay_out(&case);
+}
+
 /// A float as TOML text in `lo..hi`; unless `clean`, sometimes a hostile value.
 fn num(clean: bool, lo: f64, hi: f64) -> BoxedStrategy<String> {
     let good = (lo..hi).prop_map(|x| format!("{x:?}"));
