@@ -162,7 +162,7 @@ struct PlotArgs {
 /// it is freed. By default its threshold for that rises to the size of the largest buffer
 /// freed so far, and buffers below it then stay in the heap after they are freed: a run
 /// that frees and allocates again the MUSCL slopes and the grid's order at each list
-/// rebuild (see `rdsph::neighbours::CellGrid::mark_sorted`) could then hold a second copy
+/// rebuild (see `rdsph::neighbours::CellGrid::sort_points`) could then hold a second copy
 /// of them for the rest of the run (1.6 MB in the 80,000-particle dam break).
 #[cfg(all(target_os = "linux", target_env = "gnu"))]
 fn return_large_buffers() {

@@ -140,15 +140,19 @@ impl<const D: usize> CellGrid<D> {
         }))
     }
 
-    /// Makes this the grid of the same points after they were reordered by
-    /// [`CellGrid::order`] (point `order[k]` moved to index `k`): the cells keep their
-    /// ranges and the order becomes the identity, which is dropped. The next
-    /// [`CellGrid::rebuild`] allocates it again: the lists are rebuilt every few dozen
-    /// steps, and the memory peak is in the sweeps between (see
-    /// [`crate::simulation::Simulation::evaluate`]).
-    pub fn mark_sorted(&mut self) {
-        self.order = Vec::new();
-        self.sorted = true;
+    /// Puts the points in cell order: unless they are in it already, calls `reorder` with
+    /// [`CellGrid::order`] (point `order[k]` moves to index `k`), which must reorder every
+    /// array of the points by it ([`crate::particles::permute`]), and makes this the grid
+    /// of the reordered points. The cells keep their ranges and the order, now the
+    /// identity, is dropped; the next [`CellGrid::rebuild`] allocates it again (the lists
+    /// are rebuilt every few dozen steps, and the memory peak is in the sweeps between,
+    /// see [`crate::simulation::Simulation::evaluate`]).
+    pub fn sort_points(&mut self, reorder: impl FnOnce(&[u32])) {
+        if !self.sorted {
+            reorder(&self.order);
+            self.order = Vec::new();
+            self.sorted = true;
+        }
     }
 
     /// Whether the points are stored in cell order ([`CellGrid::order`] is the identity).
@@ -162,8 +166,8 @@ impl<const D: usize> CellGrid<D> {
     }
 
     /// Point indices in cell order. Reordering the particle arrays by this permutation makes
-    /// every cell a contiguous block of memory. Empty when the points are already in cell
-    /// order ([`CellGrid::is_sorted`]).
+    /// every cell a contiguous block of memory ([`CellGrid::sort_points`]). Empty when the
+    /// points are already in cell order ([`CellGrid::is_sorted`]).
     pub fn order(&self) -> &[u32] {
         &self.order
     }

@@ -575,8 +575,9 @@ mod tests {
         for sorted in [false, true] {
             let mut grid = CellGrid::build(&fluid, kernel.support());
             if sorted {
-                fluid = grid.order().iter().map(|&k| fluid[k as usize]).collect();
-                grid.mark_sorted();
+                grid.sort_points(|order| {
+                    fluid = order.iter().map(|&k| fluid[k as usize]).collect();
+                });
             }
             assert_eq!(grid.is_sorted(), sorted);
             let mut nb = Neighbourhood {

@@ -393,10 +393,7 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
         let mut boundary = setup.boundary;
         // walls in cell order too, once: they move only as bodies or moving walls
         let mut wall_grid = CellGrid::build(&boundary.x, cell);
-        if !wall_grid.is_sorted() {
-            boundary.permute(wall_grid.order());
-            wall_grid.mark_sorted();
-        }
+        wall_grid.sort_points(|order| boundary.permute(order));
         let mut fluid = setup.fluid;
         fluid.shrink_to_fit();
         let fluid_grid = CellGrid::build(&fluid.x, cell);
@@ -512,14 +509,13 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
             // second kick needs) by the grid of the new positions, so that the pair loops
             // read each row of cells as one contiguous range of the arrays
             self.fluid_grid.rebuild(&self.fluid.x, self.cell());
-            if !self.fluid_grid.is_sorted() {
-                let order = self.fluid_grid.order();
-                self.fluid.permute(order);
-                permute(&mut self.half.v, order);
-                permute(&mut self.half.rho, order);
-                permute(&mut self.half.psi, order);
-                self.fluid_grid.mark_sorted();
-            }
+            let (fluid, half) = (&mut self.fluid, &mut self.half);
+            self.fluid_grid.sort_points(|order| {
+                fluid.permute(order);
+                permute(&mut half.v, order);
+                permute(&mut half.rho, order);
+                permute(&mut half.psi, order);
+            });
             let mut list = std::mem::take(&mut self.list);
             self.neighbourhood().list_into(&mut list);
             self.list = list;

@@ -169,8 +169,8 @@ impl<const D: usize, T: Lane> Slopes<D, T> {
     #[inline(always)]
     pub fn of_particles<S: Stored, const W: usize>(g: &SlopeField<D, S>, js: &[usize; W]) -> Self {
         debug_assert_eq!(W, T::WIDTH);
-        // `LEN` is at most 9 (3-D)
-        let mut v = [T::ZERO; 9];
+        // room for the longest record, 3-D's
+        let mut v = [T::ZERO; Slopes::<3>::LEN];
         S::gather(&g.values, Self::LEN, js, &mut v[..Self::LEN]);
         Self::unpack(&v, T::ZERO)
     }
