@@ -612,8 +612,8 @@ impl<const D: usize> Interaction<D> for CountPairs {
     fn wall(&self, _i: usize, _w: usize, _pair: &Pair<D>, acc: &mut Self::Acc) {
         acc.1 += 1;
     }
-    fn finish(&self, _i: usize, acc: Self::Acc) -> Self::Out {
-        acc
+    fn finish(&self, _i: usize, acc: &Self::Acc) -> Self::Out {
+        *acc
     }
 }
 

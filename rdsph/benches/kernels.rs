@@ -117,8 +117,8 @@ impl rdsph::pairloop::Interaction<2> for CountPairs {
     fn wall(&self, _i: usize, _w: usize, p: &rdsph::pairloop::Pair<2>, acc: &mut u32) {
         *acc += (p.dw != 0.0) as u32;
     }
-    fn finish(&self, _i: usize, acc: u32) -> u32 {
-        acc
+    fn finish(&self, _i: usize, acc: &u32) -> u32 {
+        *acc
     }
 }
 

@@ -145,8 +145,10 @@ pub trait Interaction<const D: usize>: Sync {
     }
     /// Contribution of boundary particle `w`.
     fn wall(&self, _i: usize, _w: usize, _pair: &Pair<D>, _acc: &mut Self::Acc) {}
-    /// Turns the accumulator into the output of particle `i`.
-    fn finish(&self, i: usize, acc: Self::Acc) -> Self::Out;
+    /// Turns the accumulator into the output of particle `i`. By reference: the lane
+    /// sweeps' accumulators hold particle `i`'s state and slopes in lanes, about a
+    /// kilobyte, which a move into an out-of-line `finish` copied for every particle.
+    fn finish(&self, i: usize, acc: &Self::Acc) -> Self::Out;
     /// Acceleration (m/s^2) that the contributions gathered in `acc` give particle `i`,
     /// body forces excluded; `None` for sweeps that exert no force. [`wall_loads`] uses it
     /// to measure what one boundary particle does to one fluid particle.
@@ -399,7 +401,7 @@ impl<const D: usize, K: Kernel<D>> Neighbourhood<'_, D, K> {
                 });
             }
         }
-        inter.finish(i, acc)
+        inter.finish(i, &acc)
     }
 
     /// Builds into `list` the neighbour lists of these positions (capacity is kept from
@@ -549,8 +551,8 @@ mod tests {
         fn wall(&self, _i: usize, w: usize, p: &Pair<2>, acc: &mut Real) {
             *acc = *acc * 0.998 - p.w * (w as Real + 0.25) + p.grad[1];
         }
-        fn finish(&self, _i: usize, acc: Real) -> Real {
-            acc
+        fn finish(&self, _i: usize, acc: &Real) -> Real {
+            *acc
         }
     }
 

@@ -224,7 +224,7 @@ impl<const D: usize> Interaction<D> for Forces<'_, D> {
         let (a, d) = pair_terms(&acc.si, &sw, pair, &self.params, self.phys);
         acc.sums.add_wall(a, d);
     }
-    fn finish(&self, _i: usize, acc: Sums<D>) -> Rate<D> {
+    fn finish(&self, _i: usize, acc: &Sums<D>) -> Rate<D> {
         let (a, drho) = acc.sums.total();
         Rate {
             acc: a + self.phys.gravity,

@@ -441,7 +441,7 @@ impl<const D: usize, O: From<Gradients<D>> + Send> Interaction<D> for GradientSw
     }
     // kept out of line: inlined into the pair loop it made the whole sweep 13 % slower
     #[inline(never)]
-    fn finish(&self, _i: usize, acc: GradAcc<D>) -> O {
+    fn finish(&self, _i: usize, acc: &GradAcc<D>) -> O {
         let (m, p, u) = acc.totals();
         let fill = (0..D).map(|a| m.0[a][a]).sum::<Real>() / D as Real;
         let g = match correction_inverse(&m) {

@@ -386,7 +386,7 @@ pub(crate) mod lanes_check {
         fn wall(&self, i: usize, w: usize, pair: &Pair<D>, acc: &mut I::Acc) {
             self.0.wall(i, w, pair, acc)
         }
-        fn finish(&self, i: usize, acc: I::Acc) -> I::Out {
+        fn finish(&self, i: usize, acc: &I::Acc) -> I::Out {
             self.0.finish(i, acc)
         }
     }

@@ -414,7 +414,7 @@ impl<const D: usize, S: Stored> Interaction<D> for Forces<'_, D, S> {
         let t = self.terms(&si, &sw, first_order_sides(&si, &sw, &e), dp_eq, &e, pair);
         acc.sums.add_wall(t.acc, t.div);
     }
-    fn finish(&self, i: usize, acc: Sums<D>) -> Rate<D> {
+    fn finish(&self, i: usize, acc: &Sums<D>) -> Rate<D> {
         let (a, div) = acc.sums.total();
         let rho = self.fluid.rho[i];
         let dpsi = match self.cleaning {

@@ -233,7 +233,7 @@ impl<const D: usize> Interaction<D> for ShiftSweep<'_, D> {
         let sw = mirror(&si, &self.fluid.x[i], self.boundary, w, self.phys);
         self.add(sw.volume(), pair, acc);
     }
-    fn finish(&self, _i: usize, acc: ShiftAcc<D>) -> Vector<D> {
+    fn finish(&self, _i: usize, acc: &ShiftAcc<D>) -> Vector<D> {
         shift(
             &acc.m,
             &acc.grad_c,
