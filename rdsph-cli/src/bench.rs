@@ -74,6 +74,12 @@ pub struct BenchArgs {
     /// Print the workloads (with `--quick`: their quick form) and exit.
     #[arg(long)]
     pub list: bool,
+    /// Rounds: every selected workload runs at every thread count once per round, and each
+    /// row reports the fastest of its runs. The ratios (2 threads over 1, R-div(u) over
+    /// classical) are also given as the median over the rounds of the ratio within a
+    /// round, whose runs are minutes apart, for hosts whose speed drifts.
+    #[arg(long, default_value_t = 1, value_name = "N")]
+    pub repeat: usize,
 }
 
 /// How long a workload runs.
@@ -332,8 +338,11 @@ pub struct RunResult {
     pub steps: u64,
     /// Simulated time reached (s).
     pub simulated_time: f64,
-    /// Wall time of the time loop (s).
+    /// Wall time of the time loop (s); with `--repeat`, of the fastest run, which the
+    /// other figures of this run are from.
     pub wall_seconds: f64,
+    /// Wall time of the time loop in every round, in order (s).
+    pub wall_seconds_each: Vec<f64>,
     /// Wall time of laying the particles and the initial rates (s), not in `wall_seconds`.
     pub setup_seconds: f64,
     /// Fluid particles (at the start) times steps per wall second.
@@ -354,7 +363,7 @@ pub struct RunResult {
     /// The same as shares of `wall_seconds`.
     pub shares: Shares,
     /// `VmHWM` of `/proc/self/status` at the end of the run, before the pairs are
-    /// counted (bytes); see `peak_rss_scope`.
+    /// counted (bytes); see `peak_rss_scope`. With `--repeat`, the largest of the rounds.
     pub peak_rss_bytes: Option<u64>,
     /// `peak_rss_bytes` over the fluid and boundary particles.
     pub peak_rss_bytes_per_particle: Option<f64>,
@@ -384,8 +393,135 @@ pub struct WorkloadResult {
     pub length: Length,
     /// One per thread count.
     pub runs: Vec<RunResult>,
-    /// Wall time with 1 thread over wall time with 2, when both ran.
+    /// Wall time with 1 thread over wall time with 2, when both ran (fastest runs).
     pub speedup_2_over_1: Option<f64>,
+    /// Median over the rounds of the same ratio within each round.
+    pub speedup_2_over_1_median_of_rounds: Option<f64>,
+}
+
+impl WorkloadResult {
+    /// Adds the runs of another round of the same workload: each thread count's row
+    /// becomes the faster of the two, its wall times and peak memory accumulate.
+    fn merge(&mut self, round: WorkloadResult) {
+        for run in round.runs {
+            let Some(kept) = self.runs.iter_mut().find(|r| r.threads == run.threads) else {
+                self.runs.push(run);
+                continue;
+            };
+            let mut each = std::mem::take(&mut kept.wall_seconds_each);
+            each.extend(&run.wall_seconds_each);
+            let rss = kept.peak_rss_bytes.max(run.peak_rss_bytes);
+            let per_particle = match (
+                kept.peak_rss_bytes_per_particle,
+                run.peak_rss_bytes_per_particle,
+            ) {
+                (Some(a), Some(b)) => Some(a.max(b)),
+                (a, b) => a.or(b),
+            };
+            // "run" only if every round's peak was reset before it
+            let scope = match (kept.peak_rss_scope, run.peak_rss_scope) {
+                (Some("run"), Some("run")) => Some("run"),
+                (None, None) => None,
+                _ => Some("process"),
+            };
+            if run.wall_seconds < kept.wall_seconds {
+                *kept = run;
+            }
+            kept.wall_seconds_each = each;
+            kept.peak_rss_bytes = rss;
+            kept.peak_rss_bytes_per_particle = per_particle;
+            kept.peak_rss_scope = scope;
+        }
+        self.set_speedups();
+    }
+
+    /// The wall times of the runs with `threads` threads, one per round.
+    fn walls(&self, threads: usize) -> Option<&[f64]> {
+        self.runs
+            .iter()
+            .find(|r| r.threads == threads)
+            .map(|r| &r.wall_seconds_each[..])
+    }
+
+    fn set_speedups(&mut self) {
+        self.speedup_2_over_1 = speedup(&self.runs, 2);
+        self.speedup_2_over_1_median_of_rounds = match (self.walls(1), self.walls(2)) {
+            (Some(one), Some(two)) => median_ratio(one, two),
+            _ => None,
+        };
+    }
+}
+
+/// Median over the rounds of `a[k] / b[k]`; `None` without a round where both are
+/// positive.
+fn median_ratio(a: &[f64], b: &[f64]) -> Option<f64> {
+    let mut r: Vec<f64> = a
+        .iter()
+        .zip(b)
+        .filter(|(_, &y)| y > 0.0)
+        .map(|(x, y)| x / y)
+        .collect();
+    if r.is_empty() {
+        return None;
+    }
+    r.sort_by(f64::total_cmp);
+    let m = r.len() / 2;
+    Some(if r.len() % 2 == 1 {
+        r[m]
+    } else {
+        0.5 * (r[m - 1] + r[m])
+    })
+}
+
+/// Pairs of workloads whose wall times the footer and `bench.json` compare: the same
+/// case and simulated time with R-div(u) and with classical SPH (issue 5's 2x target).
+const COMPARED: [(&str, &str); 2] = [
+    ("dambreak_rdivu", "dambreak_classical"),
+    ("dambreak_rdivu_mixed", "dambreak_classical_mixed"),
+];
+
+/// Wall time of one workload over another's at one thread count.
+#[derive(Clone, Debug, Serialize)]
+pub struct Comparison {
+    /// The workload timed.
+    pub workload: String,
+    /// The workload it is compared with.
+    pub against: String,
+    /// Threads of both.
+    pub threads: usize,
+    /// Fastest run over fastest run.
+    pub ratio: f64,
+    /// Median over the rounds of the ratio within each round.
+    pub ratio_median_of_rounds: f64,
+}
+
+/// The [`COMPARED`] pairs that both ran, at every thread count both ran with.
+fn comparisons(results: &[WorkloadResult]) -> Vec<Comparison> {
+    let find = |name: &str| results.iter().find(|w| w.name == name);
+    let mut out = Vec::new();
+    for (a, b) in COMPARED {
+        let (Some(wa), Some(wb)) = (find(a), find(b)) else {
+            continue;
+        };
+        for ra in &wa.runs {
+            let Some(rb) = wb.runs.iter().find(|r| r.threads == ra.threads) else {
+                continue;
+            };
+            let Some(median) = median_ratio(&ra.wall_seconds_each, &rb.wall_seconds_each) else {
+                continue;
+            };
+            if rb.wall_seconds > 0.0 {
+                out.push(Comparison {
+                    workload: a.into(),
+                    against: b.into(),
+                    threads: ra.threads,
+                    ratio: ra.wall_seconds / rb.wall_seconds,
+                    ratio_median_of_rounds: median,
+                });
+            }
+        }
+    }
+    out
 }
 
 /// Everything `rdsph bench` measured: the content of `bench.json`.
@@ -399,14 +535,21 @@ pub struct Report {
     pub threads: Vec<usize>,
     /// Cores that the machine reports.
     pub available_cores: usize,
+    /// Rounds (`--repeat`).
+    pub repeat: usize,
     /// The workloads, in the order they ran.
     pub workloads: Vec<WorkloadResult>,
+    /// R-div(u) against classical SPH on the same case, where both ran.
+    pub comparisons: Vec<Comparison>,
 }
 
 /// `rdsph bench`.
 pub fn run(args: &BenchArgs) -> Result<()> {
     if args.threads.is_empty() || args.threads.contains(&0) {
         bail!("--threads: give one or more positive thread counts, e.g. `--threads 1,2`");
+    }
+    if args.repeat == 0 {
+        bail!("--repeat: give a positive number of rounds, e.g. `--repeat 3`");
     }
     let selected = select(args)?;
     if args.list {
@@ -421,15 +564,35 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         quick: args.quick,
         threads: args.threads.clone(),
         available_cores: std::thread::available_parallelism().map_or(1, |n| n.get()),
+        repeat: args.repeat,
         workloads: Vec::new(),
+        comparisons: Vec::new(),
     };
     print_header();
-    for w in &selected {
-        let result = run_workload(w, &args.threads)?;
-        report.workloads.push(result);
-        // written after every workload, so that a long bench keeps what it has measured
-        rdsph::io::write_json(&args.out, &report)
-            .with_context(|| format!("writing {}", args.out.display()))?;
+    for round in 0..args.repeat {
+        if args.repeat > 1 {
+            eprintln!("bench: round {} of {}", round + 1, args.repeat);
+        }
+        for (k, w) in selected.iter().enumerate() {
+            let result = run_workload(w, &args.threads)?;
+            match report.workloads.get_mut(k) {
+                Some(kept) => kept.merge(result),
+                None => report.workloads.push(result),
+            }
+            report.comparisons = comparisons(&report.workloads);
+            // written after every workload, so that a long bench keeps what it has measured
+            rdsph::io::write_json(&args.out, &report)
+                .with_context(|| format!("writing {}", args.out.display()))?;
+        }
+    }
+    if args.repeat > 1 {
+        println!("fastest of {} rounds:", args.repeat);
+        print_header();
+        for w in &report.workloads {
+            for r in &w.runs {
+                print_row(w, r);
+            }
+        }
     }
     print_footer(&report);
     println!("wrote {}", args.out.display());
@@ -452,6 +615,7 @@ fn run_workload(w: &Workload, threads: &[usize]) -> Result<WorkloadResult> {
         length: w.length,
         runs: Vec::new(),
         speedup_2_over_1: None,
+        speedup_2_over_1_median_of_rounds: None,
     };
     for &n in threads {
         eprintln!("bench: {} with {n} thread(s) ...", w.name);
@@ -464,7 +628,7 @@ fn run_workload(w: &Workload, threads: &[usize]) -> Result<WorkloadResult> {
         print_row(&result, &run);
         result.runs.push(run);
     }
-    result.speedup_2_over_1 = speedup(&result.runs, 2);
+    result.set_speedups();
     Ok(result)
 }
 
@@ -504,6 +668,7 @@ impl Measured {
             steps: self.steps,
             simulated_time: self.time,
             wall_seconds: self.wall,
+            wall_seconds_each: vec![self.wall],
             setup_seconds: self.setup,
             particle_steps_per_second: per_second(self.particles as f64 * self.steps as f64),
             fluid_fluid_pairs: self.pairs.0,
@@ -730,13 +895,31 @@ fn print_row(w: &WorkloadResult, r: &RunResult) {
 }
 
 fn print_footer(report: &Report) {
+    let rounds = report.repeat > 1;
     let speedups: Vec<String> = report
         .workloads
         .iter()
-        .filter_map(|w| w.speedup_2_over_1.map(|s| format!("{} {s:.2}x", w.name)))
+        .filter_map(|w| {
+            let s = w.speedup_2_over_1?;
+            Some(match w.speedup_2_over_1_median_of_rounds {
+                Some(m) if rounds => format!("{} {s:.2}x (median of rounds {m:.2}x)", w.name),
+                _ => format!("{} {s:.2}x", w.name),
+            })
+        })
         .collect();
     if !speedups.is_empty() {
         println!("speed-up, 2 threads over 1: {}", speedups.join(", "));
+    }
+    for c in &report.comparisons {
+        let median = if rounds {
+            format!(" (median of rounds {:.2}x)", c.ratio_median_of_rounds)
+        } else {
+            String::new()
+        };
+        println!(
+            "{} over {}, {} thread(s): {:.2}x the wall time{median}",
+            c.workload, c.against, c.threads, c.ratio
+        );
     }
     let scoped = report
         .workloads
@@ -767,6 +950,7 @@ mod tests {
             threads: vec![1],
             out: "bench.json".into(),
             list: false,
+            repeat: 1,
         }
     }
 
@@ -815,6 +999,89 @@ mod tests {
         let s = "Name:\trdsph\nVmPeak:\t  9 kB\nVmHWM:\t    2048 kB\nVmRSS:\t 1 kB\n";
         assert_eq!(parse_vm_hwm(s), Some(2048 * 1024));
         assert_eq!(parse_vm_hwm("VmRSS: 1 kB"), None);
+    }
+
+    /// A workload result with one run per `(threads, wall, rss)`.
+    fn result(name: &str, runs: &[(usize, f64, u64)]) -> WorkloadResult {
+        let mut w = WorkloadResult {
+            name: name.into(),
+            description: String::new(),
+            scheme: "rdivu".into(),
+            dimension: 2,
+            dx: 0.01,
+            particles: 100,
+            boundary_particles: 0,
+            length: Length::Steps(3),
+            runs: Vec::new(),
+            speedup_2_over_1: None,
+            speedup_2_over_1_median_of_rounds: None,
+        };
+        for &(threads, wall, rss) in runs {
+            let m = Measured {
+                particles: 100,
+                boundary_particles: 0,
+                steps: 3,
+                time: wall * 1e-3,
+                wall,
+                setup: 0.0,
+                pairs: (10, 0),
+                sweeps: 2,
+                list_builds: 1,
+                timings: Timings::default(),
+                rss: Some(rss),
+            };
+            w.runs.push(m.into_run(threads, true));
+        }
+        w.set_speedups();
+        w
+    }
+
+    #[test]
+    fn rounds_keep_the_fastest_run_every_wall_time_and_the_largest_peak() {
+        let mut w = result("a", &[(1, 4.0, 500), (2, 2.5, 600)]);
+        w.merge(result("a", &[(1, 3.0, 400), (2, 2.6, 700)]));
+        w.merge(result("a", &[(1, 5.0, 450), (2, 2.0, 650)]));
+        let (one, two) = (&w.runs[0], &w.runs[1]);
+        assert_eq!(one.wall_seconds, 3.0);
+        assert_eq!(one.simulated_time, 3.0e-3, "the row is the fastest run's");
+        assert_eq!(one.wall_seconds_each, [4.0, 3.0, 5.0]);
+        assert_eq!(one.peak_rss_bytes, Some(500));
+        assert_eq!(one.peak_rss_bytes_per_particle, Some(5.0));
+        assert_eq!(two.wall_seconds, 2.0);
+        assert_eq!(two.wall_seconds_each, [2.5, 2.6, 2.0]);
+        assert_eq!(two.peak_rss_bytes, Some(700));
+        // fastest over fastest 3.0 / 2.0; per round 1.6, 3/2.6 = 1.154, 2.5: median 1.6
+        assert_eq!(w.speedup_2_over_1, Some(1.5));
+        assert_eq!(w.speedup_2_over_1_median_of_rounds, Some(1.6));
+    }
+
+    #[test]
+    fn median_of_ratios_pairs_the_rounds() {
+        assert_eq!(median_ratio(&[2.0, 9.0, 3.0], &[1.0, 3.0, 2.0]), Some(2.0));
+        assert_eq!(median_ratio(&[2.0, 6.0], &[1.0, 2.0]), Some(2.5));
+        assert_eq!(median_ratio(&[2.0, 5.0], &[0.0, 2.0]), Some(2.5));
+        assert_eq!(median_ratio(&[1.0], &[0.0]), None);
+        assert_eq!(median_ratio(&[], &[]), None);
+    }
+
+    #[test]
+    fn rdivu_is_compared_with_classical_at_each_thread_count_both_ran() {
+        let mut rdivu = result("dambreak_rdivu", &[(1, 9.0, 0), (2, 5.0, 0)]);
+        rdivu.merge(result("dambreak_rdivu", &[(1, 8.0, 0), (2, 6.0, 0)]));
+        let mut classical = result("dambreak_classical", &[(1, 2.0, 0)]);
+        classical.merge(result("dambreak_classical", &[(1, 4.0, 0)]));
+        let other = result("sweep_1e4", &[(1, 1.0, 0)]);
+        let c = comparisons(&[classical, other, rdivu]);
+        assert_eq!(c.len(), 1, "{c:?}");
+        assert_eq!(
+            (c[0].workload.as_str(), c[0].against.as_str()),
+            ("dambreak_rdivu", "dambreak_classical")
+        );
+        assert_eq!(c[0].threads, 1);
+        assert_eq!(c[0].ratio, 4.0);
+        // rounds: 9/2 = 4.5 and 8/4 = 2
+        assert_eq!(c[0].ratio_median_of_rounds, 3.25);
+        assert!(comparisons(&[result("dambreak_rdivu", &[(1, 1.0, 0)])]).is_empty());
     }
 
     #[test]

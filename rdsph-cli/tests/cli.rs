@@ -393,11 +393,12 @@ const BENCH_WORKLOADS: [&str; 12] = [
 ];
 
 /// Keys of every run in `bench.json`.
-const BENCH_RUN_KEYS: [&str; 15] = [
+const BENCH_RUN_KEYS: [&str; 16] = [
     "threads",
     "steps",
     "simulated_time",
     "wall_seconds",
+    "wall_seconds_each",
     "setup_seconds",
     "particle_steps_per_second",
     "fluid_fluid_pairs",
@@ -424,6 +425,7 @@ fn assert_bench_workload(w: &serde_json::Value, name: &str, stdout: &str) {
         "length",
         "runs",
         "speedup_2_over_1",
+        "speedup_2_over_1_median_of_rounds",
     ] {
         assert!(w.get(key).is_some(), "{name}: no `{key}` in {w}");
     }
@@ -486,6 +488,59 @@ fn bench_quick_prints_a_table_and_writes_every_workload() {
 }
 
 #[test]
+fn bench_repeat_keeps_the_fastest_round_and_compares_the_schemes() {
+    let tmp = TempDir::new("bench_repeat");
+    let json = tmp.0.join("bench.json");
+    let json_s = json.to_str().unwrap();
+    let o = rdsph(&[
+        "bench",
+        "--quick",
+        "--only",
+        "dambreak_classical,dambreak_rdivu",
+        "--threads",
+        "1",
+        "--repeat",
+        "2",
+        "--out",
+        json_s,
+    ]);
+    assert_success(&o, "rdsph bench --repeat 2");
+    let stdout = text(&o.stdout);
+    assert!(stdout.contains("fastest of 2 rounds"), "{stdout}");
+    assert!(
+        stdout.contains("dambreak_rdivu over dambreak_classical, 1 thread(s)"),
+        "{stdout}"
+    );
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(v["repeat"], 2);
+    let ws = v["workloads"].as_array().unwrap();
+    assert_eq!(ws.len(), 2, "one entry per workload, not per round");
+    let walls = |w: &serde_json::Value| -> (f64, Vec<f64>) {
+        let r = &w["runs"][0];
+        let each = r["wall_seconds_each"].as_array().unwrap();
+        let each = each.iter().map(|x| x.as_f64().unwrap()).collect();
+        (r["wall_seconds"].as_f64().unwrap(), each)
+    };
+    for w in ws {
+        assert_eq!(w["runs"].as_array().unwrap().len(), 1, "{w}");
+        let (fastest, each) = walls(w);
+        assert_eq!(each.len(), 2, "{w}");
+        assert_eq!(fastest, each[0].min(each[1]), "{w}");
+    }
+    let c = &v["comparisons"].as_array().unwrap()[..];
+    assert_eq!(c.len(), 1, "{c:?}");
+    assert_eq!(c[0]["workload"], "dambreak_rdivu");
+    assert_eq!(c[0]["against"], "dambreak_classical");
+    let ((rdivu, _), (classical, _)) = (walls(&ws[1]), walls(&ws[0]));
+    assert_eq!(c[0]["ratio"].as_f64().unwrap(), rdivu / classical);
+    assert!(c[0]["ratio_median_of_rounds"].as_f64().unwrap() > 0.0);
+    let o = rdsph(&["bench", "--quick", "--repeat", "0"]);
+    assert!(!o.status.success());
+    assert!(text(&o.stderr).contains("--repeat"), "{}", text(&o.stderr));
+}
+
+#[test]
 fn bench_rejects_an_unknown_workload_and_documents_itself() {
     let o = rdsph(&["bench", "--only", "nope", "--quick"]);
     assert_eq!(o.status.code(), Some(2), "stdout: {}", text(&o.stdout));
@@ -504,6 +559,7 @@ fn bench_rejects_an_unknown_workload_and_documents_itself() {
         "--threads",
         "--out",
         "--list",
+        "--repeat",
     ] {
         assert!(help.contains(flag), "`bench --help` lacks {flag}:\n{help}");
     }
