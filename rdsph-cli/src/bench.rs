@@ -929,11 +929,16 @@ fn print_footer(report: &Report) {
     println!(
         "Mpst/s: million particle-steps per second; Mpair/s: million pair interactions per \
 second (pairs counted at the end of the run, times sweeps per step); shares of the loop's \
-wall time; RSS B/p: peak resident memory (VmHWM) per fluid + boundary particle, {}",
+wall time; RSS B/p: peak resident memory (VmHWM) per fluid + boundary particle, {}{}",
         if scoped {
             "the process peak during that run (reset before it)"
         } else {
             "the process peak so far"
+        },
+        if rounds {
+            "; in the table of the fastest rounds, the largest peak of the rounds"
+        } else {
+            ""
         }
     );
 }
