@@ -97,12 +97,10 @@ impl<const D: usize, T: Lane> PairState<D, T> {
         // the compiler drops the per-array bounds checks (five per neighbour otherwise)
         let n = f.rho.len();
         let (v, rho, p, m, psi) = (&f.v[..n], &f.rho[..n], &f.p[..n], &f.mass[..n], &f.psi[..n]);
-        let js = js.map(|j| {
-            assert!(j < n, "neighbour index out of range");
-            j
-        });
+        // one test of the whole group (one branch, not one per lane)
+        assert!(js.iter().all(|&j| j < n), "neighbour index out of range");
         Self {
-            v: gather::vectors(v, &js, |_, x| x),
+            v: gather::vectors(v, js, |_, x| x),
             rho: T::from_fn(|k| rho[js[k]]),
             p: T::from_fn(|k| p[js[k]]),
             m: T::from_fn(|k| m[js[k]]),
