@@ -45,7 +45,7 @@ for scheme in "${schemes[@]}"; do
          inrun && /\*  / { inrun = 0 }
          inrun && /Simulation<_,K>::evaluate \([0-9]+x\)/ {
            n = $1; gsub(",", "", n); x = $0; sub(/.*evaluate \(/, "", x); sub(/x\).*/, "", x)
-           print n, x; exit }')
+           print n, x; exit }') || true
   if [ -z "${instr:-}" ] || [ -z "$particles" ]; then
     echo "count-instructions: could not read the counts of the $scheme run" >&2
     exit 1
