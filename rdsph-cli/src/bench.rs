@@ -435,21 +435,29 @@ impl WorkloadResult {
         self.set_speedups();
     }
 
-    /// The wall times of the runs with `threads` threads, one per round.
-    fn walls(&self, threads: usize) -> Option<&[f64]> {
-        self.runs
-            .iter()
-            .find(|r| r.threads == threads)
-            .map(|r| &r.wall_seconds_each[..])
+    /// The run with `threads` threads.
+    fn run_with(&self, threads: usize) -> Option<&RunResult> {
+        self.runs.iter().find(|r| r.threads == threads)
     }
 
     fn set_speedups(&mut self) {
-        self.speedup_2_over_1 = speedup(&self.runs, 2);
-        self.speedup_2_over_1_median_of_rounds = match (self.walls(1), self.walls(2)) {
-            (Some(one), Some(two)) => median_ratio(one, two),
+        let r = match (self.run_with(1), self.run_with(2)) {
+            (Some(one), Some(two)) => wall_ratios(one, two),
             _ => None,
         };
+        self.speedup_2_over_1 = r.map(|r| r.0);
+        self.speedup_2_over_1_median_of_rounds = r.map(|r| r.1);
     }
+}
+
+/// `a`'s wall time over `b`'s: fastest run over fastest run, and the median over the
+/// rounds of the ratio within each round; `None` when `b` took no time.
+fn wall_ratios(a: &RunResult, b: &RunResult) -> Option<(f64, f64)> {
+    if b.wall_seconds <= 0.0 {
+        return None;
+    }
+    let median = median_ratio(&a.wall_seconds_each, &b.wall_seconds_each)?;
+    Some((a.wall_seconds / b.wall_seconds, median))
 }
 
 /// Median over the rounds of `a[k] / b[k]`; `None` without a round where both are
@@ -504,21 +512,17 @@ fn comparisons(results: &[WorkloadResult]) -> Vec<Comparison> {
             continue;
         };
         for ra in &wa.runs {
-            let Some(rb) = wb.runs.iter().find(|r| r.threads == ra.threads) else {
+            let Some((ratio, median)) = wb.run_with(ra.threads).and_then(|rb| wall_ratios(ra, rb))
+            else {
                 continue;
             };
-            let Some(median) = median_ratio(&ra.wall_seconds_each, &rb.wall_seconds_each) else {
-                continue;
-            };
-            if rb.wall_seconds > 0.0 {
-                out.push(Comparison {
-                    workload: a.into(),
-                    against: b.into(),
-                    threads: ra.threads,
-                    ratio: ra.wall_seconds / rb.wall_seconds,
-                    ratio_median_of_rounds: median,
-                });
-            }
+            out.push(Comparison {
+                workload: a.into(),
+                against: b.into(),
+                threads: ra.threads,
+                ratio,
+                ratio_median_of_rounds: median,
+            });
         }
     }
     out
@@ -630,15 +634,6 @@ fn run_workload(w: &Workload, threads: &[usize]) -> Result<WorkloadResult> {
     }
     result.set_speedups();
     Ok(result)
-}
-
-/// Wall time with one thread over wall time with `n`.
-fn speedup(runs: &[RunResult], n: usize) -> Option<f64> {
-    let wall = |k: usize| runs.iter().find(|r| r.threads == k).map(|r| r.wall_seconds);
-    match (wall(1), wall(n)) {
-        (Some(a), Some(b)) if b > 0.0 => Some(a / b),
-        _ => None,
-    }
 }
 
 /// What one timed run measured, before the rates are worked out.

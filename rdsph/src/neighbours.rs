@@ -90,10 +90,16 @@ impl<const D: usize> CellGrid<D> {
         start.copy_within(0..ncell, 1);
         start[0] = 0;
         self.start = start;
-        self.sorted = self.order.iter().enumerate().all(|(k, &o)| k == o as usize);
-        if self.sorted {
-            self.order = Vec::new();
+        self.sorted = false;
+        if self.order.iter().enumerate().all(|(k, &o)| k == o as usize) {
+            self.drop_order();
         }
+    }
+
+    /// Marks the points as stored in cell order and drops the order, then the identity.
+    fn drop_order(&mut self) {
+        self.order = Vec::new();
+        self.sorted = true;
     }
 
     /// The grid over `points` with the given origin and cells along each axis (a
@@ -150,8 +156,7 @@ impl<const D: usize> CellGrid<D> {
     pub fn sort_points(&mut self, reorder: impl FnOnce(&[u32])) {
         if !self.sorted {
             reorder(&self.order);
-            self.order = Vec::new();
-            self.sorted = true;
+            self.drop_order();
         }
     }
 
