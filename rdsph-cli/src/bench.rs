@@ -74,6 +74,10 @@ pub struct BenchArgs {
     /// Print the workloads (with `--quick`: their quick form) and exit.
     #[arg(long)]
     pub list: bool,
+    /// Skip the host probes (how this machine's throughput grows with threads for
+    /// arithmetic and for reading memory, measured after the workloads, a few seconds).
+    #[arg(long)]
+    pub no_host: bool,
     /// Rounds: every selected workload runs at every thread count once per round, and each
     /// row reports the fastest of its runs. The ratios (2 threads over 1, R-div(u) over
     /// classical) are also given as the median over the rounds of the ratio within a
@@ -545,6 +549,9 @@ pub struct Report {
     pub workloads: Vec<WorkloadResult>,
     /// R-div(u) against classical SPH on the same case, where both ran.
     pub comparisons: Vec<Comparison>,
+    /// How the machine's own throughput grows with threads, measured after the workloads
+    /// ([`crate::host`]; empty with `--no-host`).
+    pub host: Vec<crate::host::Probe>,
 }
 
 /// `rdsph bench`.
@@ -571,6 +578,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         repeat: args.repeat,
         workloads: Vec::new(),
         comparisons: Vec::new(),
+        host: Vec::new(),
     };
     print_header();
     for round in 0..args.repeat {
@@ -599,6 +607,13 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         }
     }
     print_footer(&report);
+    if !args.no_host {
+        eprintln!("bench: host probes ...");
+        report.host = crate::host::measure(&args.threads, args.quick)?;
+        crate::host::print(&report.host);
+        rdsph::io::write_json(&args.out, &report)
+            .with_context(|| format!("writing {}", args.out.display()))?;
+    }
     println!("wrote {}", args.out.display());
     Ok(())
 }
@@ -950,6 +965,7 @@ mod tests {
             threads: vec![1],
             out: "bench.json".into(),
             list: false,
+            no_host: true,
             repeat: 1,
         }
     }

@@ -2,6 +2,7 @@
 
 mod bench;
 mod figures;
+mod host;
 mod plot;
 
 use anyhow::{anyhow, bail, Context, Result};

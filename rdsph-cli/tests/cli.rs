@@ -485,6 +485,20 @@ fn bench_quick_prints_a_table_and_writes_every_workload() {
         assert_bench_workload(w, name, &stdout);
     }
     assert_eq!(ws[10]["dimension"], 3);
+    // the host probes, at the bench's thread counts
+    assert!(stdout.contains("host: throughput of n threads"), "{stdout}");
+    let host = v["host"].as_array().unwrap();
+    let probes: Vec<&str> = host.iter().map(|p| p["name"].as_str().unwrap()).collect();
+    assert_eq!(
+        probes,
+        ["compute", "stream_256k", "stream_8m", "stream_64m"]
+    );
+    for p in host {
+        let r = &p["runs"][0];
+        assert_eq!(r["threads"], 1, "{p}");
+        assert!(r["seconds"].as_f64().unwrap() > 0.0, "{p}");
+        assert_eq!(r["throughput_over_1"], 1.0, "{p}");
+    }
 }
 
 #[test]
@@ -501,6 +515,7 @@ fn bench_repeat_keeps_the_fastest_round_and_compares_the_schemes() {
         "1",
         "--repeat",
         "2",
+        "--no-host",
         "--out",
         json_s,
     ]);
@@ -514,6 +529,7 @@ fn bench_repeat_keeps_the_fastest_round_and_compares_the_schemes() {
     let v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     assert_eq!(v["repeat"], 2);
+    assert_eq!(v["host"], serde_json::json!([]), "--no-host");
     let ws = v["workloads"].as_array().unwrap();
     assert_eq!(ws.len(), 2, "one entry per workload, not per round");
     let walls = |w: &serde_json::Value| -> (f64, Vec<f64>) {
