@@ -19,7 +19,7 @@ use std::time::Instant;
 const CHAINS: usize = 32;
 /// Rounds of every measurement; the fastest is kept (the machines this runs on are
 /// shared, and a round can be slowed by a neighbour).
-const ROUNDS: usize = 3;
+const ROUNDS: usize = 5;
 
 /// One probe's measurements.
 #[derive(Clone, Debug, Serialize)]
@@ -72,17 +72,17 @@ fn probes(scale: usize) -> [(&'static str, &'static str, Work); 4] {
         (
             "stream_256k",
             "sums over 256 KB per thread: within a core's L2 cache",
-            stream(256 << 10, 2 << 30),
+            stream(256 << 10, 16 << 30),
         ),
         (
             "stream_8m",
             "sums over 8 MB per thread: beyond a core's L2 cache, within a shared L3",
-            stream(8 << 20, 1 << 30),
+            stream(8 << 20, 4 << 30),
         ),
         (
             "stream_64m",
             "sums over 64 MB per thread: main memory",
-            stream(64 << 20, 1 << 30),
+            stream(64 << 20, 2 << 30),
         ),
     ]
 }
@@ -91,17 +91,30 @@ fn probes(scale: usize) -> [(&'static str, &'static str, Work); 4] {
 /// times (CI).
 pub fn measure(threads: &[usize], quick: bool) -> anyhow::Result<Vec<Probe>> {
     let scale = if quick { 256 } else { 1 };
+    let pools = threads
+        .iter()
+        .map(|&n| rayon::ThreadPoolBuilder::new().num_threads(n).build())
+        .collect::<Result<Vec<_>, _>>()?;
     let mut out = Vec::new();
     for (name, description, work) in probes(scale) {
-        let mut runs: Vec<ProbeRun> = Vec::new();
-        for &n in threads {
-            let pool = rayon::ThreadPoolBuilder::new().num_threads(n).build()?;
-            runs.push(ProbeRun {
-                threads: n,
-                seconds: time_on(&pool, work),
-                throughput_over_1: None,
-            });
+        let buffers: Vec<Vec<Vec<u64>>> = pools.iter().map(|p| fill(p, work)).collect();
+        // the rounds go through every thread count in turn, so that a slow spell of the
+        // host falls on all of them alike, and each keeps its fastest
+        let mut best = vec![f64::INFINITY; pools.len()];
+        for _ in 0..ROUNDS {
+            for (k, pool) in pools.iter().enumerate() {
+                best[k] = best[k].min(time_once(pool, work, &buffers[k]));
+            }
         }
+        let mut runs: Vec<ProbeRun> = threads
+            .iter()
+            .zip(best)
+            .map(|(&threads, seconds)| ProbeRun {
+                threads,
+                seconds,
+                throughput_over_1: None,
+            })
+            .collect();
         set_ratios(&mut runs);
         let bytes_per_thread = match work {
             Work::Compute { .. } => 0,
@@ -127,33 +140,32 @@ fn set_ratios(runs: &mut [ProbeRun]) {
     }
 }
 
-/// Fastest of [`ROUNDS`] wall times of `work` done on every thread of `pool` at once.
-/// Each thread fills its own buffer first (on the memory nearest to it) and reads it once
-/// untimed, so that the timed rounds find it where it stays.
-fn time_on(pool: &rayon::ThreadPool, work: Work) -> f64 {
-    let buffers: Vec<Vec<u64>> = match work {
+/// The buffers of a stream probe, one per thread of `pool`: each thread fills its own
+/// (on the memory nearest to it) and reads it once, so that the timed rounds find it where
+/// it stays. None for the compute probe.
+fn fill(pool: &rayon::ThreadPool, work: Work) -> Vec<Vec<u64>> {
+    match work {
         Work::Compute { .. } => Vec::new(),
         Work::Stream { words, .. } => pool.broadcast(|ctx| {
             let b: Vec<u64> = (0..words as u64).map(|k| k ^ ctx.index() as u64).collect();
             black_box(sum(&b));
             b
         }),
-    };
-    (0..ROUNDS)
-        .map(|_| {
-            let t = Instant::now();
-            black_box(pool.broadcast(|ctx| {
-                match work {
-                    Work::Compute { iterations } => chains(iterations, ctx.index() as f64),
-                    Work::Stream { passes, .. } => (0..passes)
-                        .map(|_| sum(black_box(&buffers[ctx.index()])))
-                        .fold(0u64, u64::wrapping_add)
-                        as f64,
-                }
-            }));
-            t.elapsed().as_secs_f64()
-        })
-        .fold(f64::INFINITY, f64::min)
+    }
+}
+
+/// Wall time of `work` done on every thread of `pool` at once (s).
+fn time_once(pool: &rayon::ThreadPool, work: Work, buffers: &[Vec<u64>]) -> f64 {
+    let t = Instant::now();
+    black_box(pool.broadcast(|ctx| {
+        match work {
+            Work::Compute { iterations } => chains(iterations, ctx.index() as f64),
+            Work::Stream { passes, .. } => (0..passes)
+                .map(|_| sum(black_box(&buffers[ctx.index()])))
+                .fold(0u64, u64::wrapping_add) as f64,
+        }
+    }));
+    t.elapsed().as_secs_f64()
 }
 
 /// [`CHAINS`] independent chains `a <- a b + c`, `iterations` steps each; returns their
@@ -169,21 +181,10 @@ fn chains(iterations: usize, seed: f64) -> f64 {
     a.iter().sum()
 }
 
-/// Wrapping sum of `xs` in eight interleaved accumulators (integer additions, which the
-/// compiler may reorder and vectorise freely: the loop is bound by the loads).
+/// Wrapping sum of `xs`: integer additions, which the compiler vectorises into several
+/// accumulators by itself (they are associative), so that the loop is bound by the loads.
 fn sum(xs: &[u64]) -> u64 {
-    let mut acc = [0u64; 8];
-    let mut blocks = xs.chunks_exact(8);
-    for b in &mut blocks {
-        for (a, x) in acc.iter_mut().zip(b) {
-            *a = a.wrapping_add(*x);
-        }
-    }
-    let rest = blocks
-        .remainder()
-        .iter()
-        .fold(0u64, |a, x| a.wrapping_add(*x));
-    acc.iter().fold(rest, |a, x| a.wrapping_add(*x))
+    xs.iter().fold(0u64, |a, x| a.wrapping_add(*x))
 }
 
 /// The probes as table rows.
@@ -208,14 +209,13 @@ pub fn print(probes: &[Probe]) {
 mod tests {
     use super::*;
 
-    /// The sum is the wrapping sum of every element, whatever the length's remainder.
+    /// The sum wraps around, whatever the length.
     #[test]
     fn sum_adds_every_element() {
-        for n in [0, 1, 7, 8, 9, 63, 1000] {
-            let xs: Vec<u64> = (0..n)
-                .map(|k| (k as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15))
-                .collect();
-            let want = xs.iter().fold(0u64, |a, x| a.wrapping_add(*x));
+        for n in [0u64, 1, 7, 8, 9, 63, 1000] {
+            let xs: Vec<u64> = (0..n).map(|k| u64::MAX - k).collect();
+            // sum of (2^64 - 1 - k) mod 2^64 = -(n + n(n - 1)/2) mod 2^64
+            let want = 0u64.wrapping_sub(n + n * n.saturating_sub(1) / 2);
             assert_eq!(sum(&xs), want, "n = {n}");
         }
     }
