@@ -150,8 +150,9 @@ pub fn workloads(quick: bool) -> Vec<Workload> {
     let mut w = dambreak_workloads(quick);
     w.push(patch_workload(quick));
     w.extend(sweep_workloads(quick));
-    w.push(dambreak3d_workload(quick));
+    w.push(dambreak3d_workload(quick, SchemeKind::Classical));
     w.push(sweep_rdivu_workload(quick));
+    w.push(dambreak3d_workload(quick, SchemeKind::Rdivu));
     w
 }
 
@@ -266,15 +267,21 @@ fn sweep_workloads(quick: bool) -> Vec<Workload> {
         .collect()
 }
 
-fn dambreak3d_workload(quick: bool) -> Workload {
+/// The 3-D dam break with `scheme` (`dambreak3d` for classical SPH, `dambreak3d_rdivu`).
+fn dambreak3d_workload(quick: bool, scheme: SchemeKind) -> Workload {
     let (dx, steps) = if quick {
         (0.025, QUICK_STEPS)
     } else {
         (0.008, DAMBREAK3D_STEPS)
     };
-    let what = format!("cases/dambreak3d.toml (classical) at dx = {dx} m, {steps} steps");
-    Workload::new("dambreak3d", what, DAMBREAK3D_CASE, "cases/dambreak3d.toml")
+    let (name, kind) = match scheme {
+        SchemeKind::Classical => ("dambreak3d".to_string(), "classical"),
+        other => (format!("dambreak3d_{}", other.name()), other.name()),
+    };
+    let what = format!("cases/dambreak3d.toml ({kind}) at dx = {dx} m, {steps} steps");
+    Workload::new(&name, what, DAMBREAK3D_CASE, "cases/dambreak3d.toml")
         .set(format!("dx={dx:?}"))
+        .set(format!("scheme.kind={kind}"))
         .length(Length::Steps(steps))
 }
 

@@ -1,4 +1,4 @@
-//! How this machine's throughput grows with threads, measured by `rdsph bench` next to the
+//! How this machine's throughput grows with threads, measured by `rdsph bench` after the
 //! workloads: the context that a 2-thread speed-up needs.
 //!
 //! A solver's speed-up from 1 to `n` threads is bounded by what the machine gives `n`
@@ -14,8 +14,8 @@ use serde::Serialize;
 use std::hint::black_box;
 use std::time::Instant;
 
-/// Independent multiply-add chains of the compute probe: enough to keep a core's FMA
-/// units busy (two units of four-cycle latency on four `f64` lanes need 32).
+/// Independent multiply-add chains of the compute probe: more than the 8 in flight that two
+/// FMA units of four-cycle latency need, so that the probe is bound by the units.
 const CHAINS: usize = 32;
 /// Rounds of every measurement; the fastest is kept (the machines this runs on are
 /// shared, and a round can be slowed by a neighbour).
@@ -57,9 +57,9 @@ enum Work {
 
 /// The probes, their work scaled by `scale` (1 for the bench, smaller with `--quick`).
 fn probes(scale: usize) -> [(&'static str, &'static str, Work); 4] {
-    let stream = |bytes: usize, total: usize| Work::Stream {
+    let stream = |bytes: usize, passes: usize| Work::Stream {
         words: bytes / 8,
-        passes: (total / scale / bytes).max(1),
+        passes: (passes / scale).max(1),
     };
     [
         (
@@ -72,17 +72,17 @@ fn probes(scale: usize) -> [(&'static str, &'static str, Work); 4] {
         (
             "stream_256k",
             "sums over 256 KB per thread: within a core's L2 cache",
-            stream(256 << 10, 16 << 30),
+            stream(256 << 10, 65_536), // 16 GB
         ),
         (
             "stream_8m",
             "sums over 8 MB per thread: beyond a core's L2 cache, within a shared L3",
-            stream(8 << 20, 4 << 30),
+            stream(8 << 20, 512), // 4 GB
         ),
         (
             "stream_64m",
             "sums over 64 MB per thread: main memory",
-            stream(64 << 20, 2 << 30),
+            stream(64 << 20, 32), // 2 GB
         ),
     ]
 }

@@ -377,7 +377,7 @@ fn check_lays_the_particles() {
 }
 
 /// The workloads of `rdsph bench`, in the order they run (without `--full`).
-const BENCH_WORKLOADS: [&str; 12] = [
+const BENCH_WORKLOADS: [&str; 13] = [
     "dambreak_classical",
     "dambreak_classical_mixed",
     "dambreak_rdivu",
@@ -390,6 +390,7 @@ const BENCH_WORKLOADS: [&str; 12] = [
     "sweep_1e6",
     "dambreak3d",
     "sweep_rdivu_1e6",
+    "dambreak3d_rdivu",
 ];
 
 /// Keys of every run in `bench.json`.
@@ -485,6 +486,10 @@ fn bench_quick_prints_a_table_and_writes_every_workload() {
         assert_bench_workload(w, name, &stdout);
     }
     assert_eq!(ws[10]["dimension"], 3);
+    assert_eq!(
+        (&ws[12]["dimension"], &ws[12]["scheme"]),
+        (&3.into(), &"rdivu".into())
+    );
     // the host probes, at the bench's thread counts
     assert!(stdout.contains("host: throughput of n threads"), "{stdout}");
     let host = v["host"].as_array().unwrap();
