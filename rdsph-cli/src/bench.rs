@@ -4,8 +4,9 @@
 //! with overrides and a run length. It is driven through [`Simulation`] directly, without
 //! output files, and reported as a table row per thread count and in `bench.json`: wall
 //! time, particle-steps and pair interactions per second, the share of each phase (from
-//! [`Simulation::timings`]) and the peak resident memory per particle. See
-//! `docs/performance.md`.
+//! [`Simulation::timings`]) and the peak resident memory per particle. The host probes
+//! ([`crate::host`]) follow, so that a speed-up on more threads can be read against the
+//! machine's own. See `docs/performance.md`.
 
 use anyhow::{anyhow, bail, Context, Result};
 use rayon::prelude::*;
@@ -75,7 +76,7 @@ pub struct BenchArgs {
     #[arg(long)]
     pub list: bool,
     /// Skip the host probes (how this machine's throughput grows with threads for
-    /// arithmetic and for reading memory, measured after the workloads, a few seconds).
+    /// arithmetic and for reading memory, measured after the workloads, about 8 s).
     #[arg(long)]
     pub no_host: bool,
     /// Rounds: every selected workload runs at every thread count once per round, and each
