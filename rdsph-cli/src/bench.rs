@@ -275,9 +275,11 @@ fn dambreak3d_workload(quick: bool, scheme: SchemeKind) -> Workload {
     } else {
         (0.008, DAMBREAK3D_STEPS)
     };
-    let (name, kind) = match scheme {
-        SchemeKind::Classical => ("dambreak3d".to_string(), "classical"),
-        other => (format!("dambreak3d_{}", other.name()), other.name()),
+    let kind = scheme.name();
+    let name = if scheme == SchemeKind::Classical {
+        "dambreak3d".to_string()
+    } else {
+        format!("dambreak3d_{kind}")
     };
     let what = format!("cases/dambreak3d.toml ({kind}) at dx = {dx} m, {steps} steps");
     Workload::new(&name, what, DAMBREAK3D_CASE, "cases/dambreak3d.toml")
@@ -601,8 +603,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             }
             report.comparisons = comparisons(&report.workloads);
             // written after every workload, so that a long bench keeps what it has measured
-            rdsph::io::write_json(&args.out, &report)
-                .with_context(|| format!("writing {}", args.out.display()))?;
+            write_report(args, &report)?;
         }
     }
     if args.repeat > 1 {
@@ -619,11 +620,16 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         eprintln!("bench: host probes ...");
         report.host = crate::host::measure(&args.threads, args.quick)?;
         crate::host::print(&report.host);
-        rdsph::io::write_json(&args.out, &report)
-            .with_context(|| format!("writing {}", args.out.display()))?;
+        write_report(args, &report)?;
     }
     println!("wrote {}", args.out.display());
     Ok(())
+}
+
+/// Writes `report` to `--out`.
+fn write_report(args: &BenchArgs, report: &Report) -> Result<()> {
+    rdsph::io::write_json(&args.out, report)
+        .with_context(|| format!("writing {}", args.out.display()))
 }
 
 fn run_workload(w: &Workload, threads: &[usize]) -> Result<WorkloadResult> {
