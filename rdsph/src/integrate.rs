@@ -140,11 +140,43 @@ impl Maxima {
     }
 }
 
-/// [`kick`] that also brings the pressure up to date (`p = eos(rho)`) and returns the
-/// [`Maxima`] of the new state for the next step, all in one pass over the particles
-/// instead of three: the same values, bit for bit, as [`kick`], then
-/// [`Tait::pressure`] and a separate reduction. `c_psi(p, rho)` is the cleaning speed of a
-/// particle (`0` without cleaning).
+/// The per-particle test of the stability check ([`crate::simulation::Simulation::check_stability`]):
+/// the bounds a particle's state must keep. One definition serves the check's own pass and
+/// the screen of [`kick_with_state`], so the two agree exactly.
+#[derive(Clone, Copy, Debug)]
+pub struct Screen<const D: usize> {
+    /// Largest squared speed (m^2/s^2).
+    pub speed2: Real,
+    /// Reference density (kg/m^3).
+    pub rho0: Real,
+    /// Largest `|rho - rho0|` (kg/m^3).
+    pub drho: Real,
+    /// The domain `(lo, hi)` (m) when leaving it stops the run; `None` when the particles
+    /// that leave are removed instead (then it is not part of the test).
+    pub domain: Option<(Vector<D>, Vector<D>)>,
+}
+
+impl<const D: usize> Screen<D> {
+    /// Whether a particle at `x` with velocity `v` and density `rho` fails the check: a
+    /// non-finite value, a speed or density change out of bounds, or a position outside
+    /// the domain (when that stops the run).
+    #[inline(always)]
+    pub fn rejects(&self, x: &Vector<D>, v: &Vector<D>, rho: Real) -> bool {
+        !(x.is_finite() && v.is_finite() && rho.is_finite())
+            || v.norm2() > self.speed2
+            || (rho - self.rho0).abs() > self.drho
+            || self
+                .domain
+                .is_some_and(|(lo, hi)| (0..D).any(|k| x[k] < lo[k] || x[k] > hi[k]))
+    }
+}
+
+/// [`kick`] that also brings the pressure up to date (`p = eos(rho)`), returns the
+/// [`Maxima`] of the new state for the next step, and whether some particle fails the
+/// stability `screen` ([`Screen::rejects`] at the kicked state), all in one pass over the
+/// particles instead of four: the same values, bit for bit, as [`kick`], then
+/// [`Tait::pressure`], a separate reduction and the stability check's pass. `c_psi(p, rho)`
+/// is the cleaning speed of a particle (`0` without cleaning).
 pub fn kick_with_state<const D: usize>(
     fluid: &mut Fluid<D>,
     rates: &[Rate<D>],
@@ -152,21 +184,28 @@ pub fn kick_with_state<const D: usize>(
     dt: Real,
     eos: &Tait,
     c_psi: impl Fn(Real, Real) -> Real + Sync,
-) -> Maxima {
+    screen: &Screen<D>,
+) -> (Maxima, bool) {
     let h = 0.5 * dt;
     kick_psi(fluid, rates, half, h);
     (&mut fluid.v[..], &mut fluid.rho[..], &mut fluid.p[..])
         .into_par_iter()
         .zip((&half.v[..], &half.rho[..]))
-        .zip(rates)
+        .zip((rates, &fluid.x[..]))
         .with_min_len(1024)
-        .map(|(((v, rho, p), (hv, hrho)), r)| {
+        .map(|(((v, rho, p), (hv, hrho)), (r, x))| {
             *v = *hv + r.acc * h;
             *rho = *hrho + r.drho * h;
             *p = eos.pressure(*rho);
-            Maxima::of(v, r, *p, *rho, &c_psi)
+            (
+                Maxima::of(v, r, *p, *rho, &c_psi),
+                screen.rejects(x, v, *rho),
+            )
         })
-        .reduce(Maxima::default, Maxima::max)
+        .reduce(
+            || (Maxima::default(), false),
+            |(a, ra), (b, rb)| (a.max(b), ra || rb),
+        )
 }
 
 /// [`Maxima`] of the current state, in a pass of its own.
@@ -270,12 +309,60 @@ mod tests {
         assert!((time_step(&l, 0.0, 0.0, 100.0) - 0.2 * 1e-4).abs() < 1e-15);
     }
 
+    /// A screen that passes the states below unless a bound is tightened.
+    fn loose_screen() -> Screen<2> {
+        Screen {
+            speed2: 100.0,
+            rho0: 1000.0,
+            drho: 50.0,
+            domain: Some((Vector([-2.0, -2.0]), Vector([10.0, 2.0]))),
+        }
+    }
+
+    /// Each bound of the screen rejects on its own, at the bound's edge exactly as the
+    /// stability check's messages state it ("above", "by more than"), and the domain only
+    /// when leaving it stops the run.
+    #[test]
+    fn screen_rejects_each_bound_on_its_own() {
+        let s = loose_screen();
+        let (x, v) = (Vector([0.5, 0.5]), Vector([6.0, 8.0]));
+        assert!(!s.rejects(&x, &v, 1000.0));
+        // a speed of exactly the limit (|v|^2 = 100) and a change of exactly the band pass
+        assert!(!s.rejects(&x, &v, 1050.0) && !s.rejects(&x, &v, 950.0));
+        assert!(s.rejects(&x, &Vector([6.0, 8.000001]), 1000.0));
+        assert!(s.rejects(&x, &v, 1050.001) && s.rejects(&x, &v, 949.999));
+        for bad in [Real::NAN, Real::INFINITY] {
+            assert!(s.rejects(&Vector([bad, 0.5]), &v, 1000.0));
+            assert!(s.rejects(&x, &Vector([0.0, bad]), 1000.0));
+            assert!(s.rejects(&x, &v, bad));
+        }
+        assert!(s.rejects(&Vector([10.5, 0.5]), &v, 1000.0));
+        assert!(s.rejects(&Vector([0.5, -2.5]), &v, 1000.0));
+        let removing = Screen { domain: None, ..s };
+        assert!(!removing.rejects(&Vector([10.5, 0.5]), &v, 1000.0));
+    }
+
     /// The fused kick gives bitwise the kick, the EOS pass and the separate reduction,
-    /// with and without `psi`, on a state whose maxima sit at different particles.
+    /// with and without `psi`, on a state whose maxima sit at different particles; its
+    /// verdict is that of the screen applied to every particle of the kicked state, with
+    /// a screen that passes all of them and with screens that each reject some.
     #[test]
     fn fused_kick_is_kick_then_pressure_then_maxima() {
         let eos = Tait::new(1000.0, 20.0, 7.0);
         let c_psi = |p: Real, rho: Real| 3.0 * (p.max(0.0) / rho).sqrt();
+        let loose = loose_screen();
+        let screens = [
+            loose,
+            Screen { drho: 4.9, ..loose },
+            Screen {
+                speed2: 1.9,
+                ..loose
+            },
+            Screen {
+                domain: Some((Vector([-2.0, -2.0]), Vector([2.5, 2.0]))),
+                ..loose
+            },
+        ];
         for with_psi in [false, true] {
             let mut f = Fluid::<2>::default();
             let mut rates = Vec::new();
@@ -303,17 +390,25 @@ mod tests {
                 a.p[k] = eos.pressure(a.rho[k]);
             }
             let expected = maxima(&a, &rates, c_psi);
-            let mut b = f.clone();
-            let got = kick_with_state(&mut b, &rates, &half, 1e-3, &eos, c_psi);
-            assert_eq!(got, expected);
-            assert!(got.speed2 > 0.0 && got.acc2 > 0.0 && got.c_psi > 0.0);
             let bits = |f: &Fluid<2>| -> Vec<u64> {
                 (0..f.len())
                     .flat_map(|k| [f.v[k][0], f.v[k][1], f.rho[k], f.p[k], f.psi[k]])
                     .map(Real::to_bits)
                     .collect()
             };
-            assert_eq!(bits(&a), bits(&b));
+            let mut verdicts = Vec::new();
+            for screen in &screens {
+                let mut b = f.clone();
+                let (got, rejected) =
+                    kick_with_state(&mut b, &rates, &half, 1e-3, &eos, c_psi, screen);
+                assert_eq!(got, expected);
+                assert!(got.speed2 > 0.0 && got.acc2 > 0.0 && got.c_psi > 0.0);
+                assert_eq!(bits(&a), bits(&b));
+                let any = (0..a.len()).any(|k| screen.rejects(&a.x[k], &a.v[k], a.rho[k]));
+                assert_eq!(rejected, any);
+                verdicts.push(rejected);
+            }
+            assert_eq!(verdicts, [false, true, true, true]);
         }
     }
 }

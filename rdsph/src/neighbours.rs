@@ -517,16 +517,20 @@ impl<const D: usize> NeighbourList<D> {
         self.block
     }
 
-    /// The particles that have listed wall neighbours, each with them (in index order):
-    /// a scan of the lists' offsets, without a per-particle lookup of the others.
-    pub fn with_walls(&self) -> impl Iterator<Item = (usize, &[u32])> + '_ {
-        self.blocks.iter().enumerate().flat_map(move |(c, b)| {
-            b.wall_start
-                .windows(2)
-                .enumerate()
-                .filter(|(_, s)| s[1] > s[0])
-                .map(move |(k, s)| (c * self.block + k, &b.walls[s[0] as usize..s[1] as usize]))
-        })
+    /// The particles that have listed wall neighbours, each with them (in index order,
+    /// blocks in parallel): a scan of the lists' offsets, without a per-particle lookup of
+    /// the others.
+    pub fn with_walls(&self) -> impl ParallelIterator<Item = (usize, &[u32])> + '_ {
+        self.blocks
+            .par_iter()
+            .enumerate()
+            .flat_map_iter(move |(c, b)| {
+                b.wall_start
+                    .windows(2)
+                    .enumerate()
+                    .filter(|(_, s)| s[1] > s[0])
+                    .map(move |(k, s)| (c * self.block + k, &b.walls[s[0] as usize..s[1] as usize]))
+            })
     }
 
     /// Number of particles listed.

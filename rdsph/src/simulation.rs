@@ -10,7 +10,7 @@ use crate::case::geometry::{build, WallInfo};
 use crate::case::{Case, CaseError, OnExit};
 use crate::eos::Tait;
 use crate::integrate::{
-    kick, kick_drift, kick_with_state, maxima, time_step, HalfStep, Maxima, StepLimits,
+    kick, kick_drift, kick_with_state, maxima, time_step, HalfStep, Maxima, Screen, StepLimits,
 };
 use crate::io::checkpoint as ckpt;
 use crate::io::vtk::{Kind, PointData, Snapshot, Values};
@@ -366,6 +366,9 @@ pub struct Simulation<const D: usize, K: Kernel<D>> {
     pub wall_returns: u64,
     limits: StepLimits,
     domain: (Vector<D>, Vector<D>),
+    /// Whether the last step's fused kick screened the current state and found no
+    /// particle that fails the stability check ([`Screen`]); false until a step has.
+    screened: bool,
 }
 
 impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
@@ -454,6 +457,7 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
                 Vector::from_slice(&case.domain.min),
                 Vector::from_slice(&case.domain.max),
             ),
+            screened: false,
         };
         sim.evaluate();
         let g = sim.phys.gravity;
@@ -635,9 +639,18 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
         let eos = self.phys.eos;
         // the kick, the pressures and the next step's maxima in one pass, unless damping
         // zones change the state after the kick
+        let screen = self.screen();
         let fused = self.open.is_empty().then(|| {
             let c_psi = self.cleaning_speed();
-            kick_with_state(&mut self.fluid, &self.rates, &self.half, dt, &eos, c_psi)
+            kick_with_state(
+                &mut self.fluid,
+                &self.rates,
+                &self.half,
+                dt,
+                &eos,
+                c_psi,
+                &screen,
+            )
         });
         if fused.is_none() {
             kick(&mut self.fluid, &self.rates, &self.half, dt);
@@ -645,8 +658,9 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
             self.open.relax(&mut self.fluid, &eos, dt);
             self.update_pressure();
         }
-        // (shifting moves positions only: the maxima stand)
-        self.shift(dt);
+        // (shifting moves positions only: the maxima stand, the screen does not)
+        let shifted = self.shift(dt);
+        self.screened = !shifted && fused.is_some_and(|(_, rejected)| !rejected);
         let g = self.phys.gravity;
         for b in &mut self.bodies {
             b.kick(self.time + dt, dt, &g);
@@ -655,7 +669,7 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
         self.time += dt;
         self.steps += 1;
         self.dt = match fused {
-            Some(m) => self.dt_from(m),
+            Some((m, _)) => self.dt_from(m),
             None => self.next_dt(),
         };
         self.clock.integration += t3.elapsed().as_secs_f64();
@@ -663,11 +677,12 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
 
     /// Particle shifting at the end of a step of length `dt` (see [`crate::scheme::shifting`]),
     /// when the case asks for it: positions only, from the grid of the step's evaluation
-    /// (built at these positions), which is then rebuilt at the shifted ones.
-    fn shift(&mut self, dt: Real) {
+    /// (built at these positions), which is then rebuilt at the shifted ones. Whether it
+    /// moved the particles.
+    fn shift(&mut self, dt: Real) -> bool {
         let params = self.case.scheme.shifting;
         if !params.apply_to.applies(self.case.scheme.kind) || self.fluid.is_empty() {
-            return;
+            return false;
         }
         let sweep = ShiftSweep::new(
             &self.fluid,
@@ -693,6 +708,7 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
             self.list_grid = false;
         }
         self.clock.neighbours += t.elapsed().as_secs_f64();
+        true
     }
 
     /// Where the time went so far. `evaluate` outside `step` (the initial rates) counts too.
@@ -727,25 +743,29 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
     /// The walls looked at are each particle's listed wall neighbours (those of the last
     /// list build, within the support plus the skin then; the nearest wall particle of a
     /// particle that crossed a surface since is among them unless it moved a skin since).
-    /// Serial, in index order: the same for any thread count.
+    /// The particles behind a wall are found in parallel and put back in index order: the
+    /// same for any thread count.
     fn keep_out_of_walls(&mut self) {
         if self.boundary.is_empty() || self.list.len() != self.fluid.len() {
             return;
         }
         let b = &self.boundary;
         let margin = crate::boundary::KEEP_OUT_MARGIN * self.phys.dx;
-        // only the particles with wall neighbours (a few per cent of them), one by one
-        let mut returned = 0;
-        for (i, walls) in self.list.with_walls() {
-            let walls = walls.iter().map(|&w| w as usize);
-            let x = &mut self.fluid.x[i];
-            if let Some((behind, w)) = crate::boundary::penetration(x, walls, b, margin) {
-                let vs = &mut [&mut self.fluid.v[i], &mut self.half.v[i]];
-                crate::boundary::keep_out(x, vs, behind, w, b);
-                returned += 1;
-            }
+        // only the particles with wall neighbours (a few per cent of them)
+        let x = &self.fluid.x;
+        let behind: Vec<(usize, Real, usize)> = self
+            .list
+            .with_walls()
+            .filter_map(|(i, walls)| {
+                let walls = walls.iter().map(|&w| w as usize);
+                crate::boundary::penetration(&x[i], walls, b, margin).map(|(d, w)| (i, d, w))
+            })
+            .collect();
+        for &(i, d, w) in &behind {
+            let vs = &mut [&mut self.fluid.v[i], &mut self.half.v[i]];
+            crate::boundary::keep_out(&mut self.fluid.x[i], vs, d, w, b);
         }
-        self.wall_returns += returned;
+        self.wall_returns += behind.len() as u64;
     }
 
     /// Removes fluid particles outside the domain (or leaves them for the stability check
@@ -772,61 +792,83 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
         }
     }
 
-    /// [`Simulation::check_stability`], its time counted as integration.
+    /// [`Simulation::check_stability`], its time counted as integration. When the last
+    /// step's fused kick has screened every particle at the current state and found none
+    /// that fails ([`kick_with_state`]), only the time step is left to check: the same
+    /// answer without another pass over the particles.
     fn timed_stability_check(&mut self) -> Option<String> {
         let t = Instant::now();
-        let unstable = self.check_stability();
+        let unstable = if self.screened {
+            self.collapsed_step()
+        } else {
+            self.check_stability()
+        };
         self.clock.integration += t.elapsed().as_secs_f64();
         unstable
+    }
+
+    /// The per-particle test of [`Simulation::check_stability`] from the case's `limits`
+    /// and domain.
+    fn screen(&self) -> Screen<D> {
+        let vmax = self.case.limits.max_speed_over_c0 * self.phys.eos.c0;
+        let rho0 = self.phys.eos.rho0;
+        // squared speeds and absolute density changes: no square root or division per
+        // particle in this test of every step (the messages give the exact values)
+        Screen {
+            speed2: vmax * vmax,
+            rho0,
+            drho: self.case.limits.max_density_change * rho0,
+            domain: (self.case.domain.on_exit == OnExit::Stop).then_some(self.domain),
+        }
     }
 
     /// `Some(reason)` when the state is unphysical: a non-finite value, a speed above the
     /// limit, a particle outside the domain (with `on_exit = "stop"`), a collapsed step.
     pub fn check_stability(&self) -> Option<String> {
-        let vmax = self.case.limits.max_speed_over_c0 * self.phys.eos.c0;
-        let (lo, hi) = self.domain;
-        let stop_on_exit = self.case.domain.on_exit == OnExit::Stop;
+        let screen = self.screen();
         let f = &self.fluid;
-        let rho0 = self.phys.eos.rho0;
-        let band = self.case.limits.max_density_change;
-        // squared speeds and absolute density changes: no square root or division per
-        // particle in this test of every step (the messages below give the exact values)
-        let (vmax2, drho_max) = (vmax * vmax, band * rho0);
         let bad = (0..f.len())
             .into_par_iter()
             .with_min_len(4096)
-            .find_first(|&i| {
-                !(f.x[i].is_finite() && f.v[i].is_finite() && f.rho[i].is_finite())
-                    || f.v[i].norm2() > vmax2
-                    || (f.rho[i] - rho0).abs() > drho_max
-                    || (stop_on_exit && (0..D).any(|k| f.x[i][k] < lo[k] || f.x[i][k] > hi[k]))
-            });
-        if let Some(i) = bad {
-            let what = if !f.x[i].is_finite() {
-                "non-finite position".to_string()
-            } else if !f.v[i].is_finite() {
-                "non-finite velocity".to_string()
-            } else if !f.rho[i].is_finite() {
-                "non-finite density".to_string()
-            } else if f.v[i].norm2() > vmax2 {
-                format!(
-                    "speed {:.4e} m/s above limits.max_speed_over_c0 * c0 = {vmax:.4e} m/s",
-                    f.v[i].norm()
-                )
-            } else if (f.rho[i] - rho0).abs() > drho_max {
-                format!(
-                    "density {:.6e} kg/m^3 off rho0 = {rho0} by more than \
-                     limits.max_density_change = {band}",
-                    f.rho[i]
-                )
-            } else {
-                "left the domain".to_string()
-            };
-            return Some(format!(
-                "particle {} at {:?}, t = {:.6e} s, step {}: {what}",
-                f.id[i], f.x[i].0, self.time, self.steps
-            ));
+            .find_first(|&i| screen.rejects(&f.x[i], &f.v[i], f.rho[i]));
+        match bad {
+            Some(i) => Some(self.describe_rejected(i, &screen)),
+            None => self.collapsed_step(),
         }
+    }
+
+    /// Why particle `i` fails `screen` ([`Screen::rejects`]), with the time and step.
+    fn describe_rejected(&self, i: usize, screen: &Screen<D>) -> String {
+        let f = &self.fluid;
+        let what = if !f.x[i].is_finite() {
+            "non-finite position".to_string()
+        } else if !f.v[i].is_finite() {
+            "non-finite velocity".to_string()
+        } else if !f.rho[i].is_finite() {
+            "non-finite density".to_string()
+        } else if f.v[i].norm2() > screen.speed2 {
+            let vmax = self.case.limits.max_speed_over_c0 * self.phys.eos.c0;
+            format!(
+                "speed {:.4e} m/s above limits.max_speed_over_c0 * c0 = {vmax:.4e} m/s",
+                f.v[i].norm()
+            )
+        } else if (f.rho[i] - screen.rho0).abs() > screen.drho {
+            format!(
+                "density {:.6e} kg/m^3 off rho0 = {} by more than \
+                 limits.max_density_change = {}",
+                f.rho[i], screen.rho0, self.case.limits.max_density_change
+            )
+        } else {
+            "left the domain".to_string()
+        };
+        format!(
+            "particle {} at {:?}, t = {:.6e} s, step {}: {what}",
+            f.id[i], f.x[i].0, self.time, self.steps
+        )
+    }
+
+    /// `Some(reason)` when the time step has collapsed (or is not a number).
+    fn collapsed_step(&self) -> Option<String> {
         if self.dt.is_nan() || self.dt < self.case.limits.min_dt_ratio * self.dt_first {
             return Some(format!(
                 "time step collapsed to {:.3e} s (first step {:.3e} s) at t = {:.6e} s",

@@ -156,3 +156,99 @@ fn density_band_names_the_particle_and_keeps_the_last_good_checkpoint() {
     assert_eq!(again.steps, s.steps);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// A dam break whose tank has no right wall, in a domain that ends 0.2 m past the bed: the
+/// surge leaves it at about t = 0.3 s (Martin & Moyce's front at x = 2.2a).
+fn open_ended_dambreak(on_exit: &str) -> rdsph::Case {
+    let text = format!(
+        r#"
+name = "open_ended"
+dimension = 2
+dx = 0.05
+u_ref = 4.43
+mach = 0.1
+gravity = [0.0, -9.81]
+end_time = 0.6
+output_interval = 0.1
+
+[domain]
+min = [-0.3, -0.3]
+max = [2.2, 3.0]
+on_exit = "{on_exit}"
+
+[[fluid]]
+box = {{ min = [0.0, 0.0], max = [1.0, 2.0] }}
+
+[[wall]]
+name = "tank"
+box = {{ min = [0.0, 0.0], max = [2.0, 3.0] }}
+faces = ["x-", "y-"]
+"#
+    );
+    rdsph::case::parse(&text, "open_ended.toml", "open_ended", &[]).unwrap()
+}
+
+/// With `domain.on_exit = "stop"` the run stops, naming the particle, at the very step in
+/// which the first particle leaves the domain: the step at which the same case with
+/// `on_exit = "remove"` loses its first particle (both stepped by the API, which takes the
+/// same steps until the end time; a run also lands on output times). That one runs on to
+/// the end, counting the particles it removes.
+#[test]
+fn leaving_the_domain_stops_the_run_at_that_step_or_removes_the_particle() {
+    type Sim = rdsph::Simulation<2, rdsph::kernel::WendlandC2<2>>;
+    let removing = open_ended_dambreak("remove");
+    let mut sim = Sim::new(&removing, "t.toml").unwrap();
+    while sim.lost == 0 {
+        assert!(
+            sim.time < 0.6,
+            "nothing left the domain by t = {}",
+            sim.time
+        );
+        sim.step();
+        assert_eq!(sim.check_stability(), None);
+    }
+    let first_loss = sim.steps;
+    assert!(
+        sim.time > 0.15 && sim.time < 0.5,
+        "first loss at t = {}",
+        sim.time
+    );
+
+    let stopping = open_ended_dambreak("stop");
+    let mut sim = Sim::new(&stopping, "t.toml").unwrap();
+    let reason = sim.advance_to(0.6).unwrap_err();
+    assert!(reason.contains("left the domain"), "{reason}");
+    assert_eq!(sim.steps, first_loss, "{reason}");
+
+    let dir = out_dir("exit-stop");
+    let opts = RunOptions {
+        out_dir: dir.clone(),
+        end_time: None,
+        threads: Some(2),
+        stop: None,
+    };
+    let s = run_case(&stopping, "t.toml", &opts, &mut ()).unwrap();
+    assert!(s.status.starts_with("unstable: particle"), "{}", s.status);
+    assert!(s.status.contains("left the domain"), "{}", s.status);
+    std::fs::remove_dir_all(&dir).unwrap();
+
+    let dir = out_dir("exit-remove");
+    let s = run_case(
+        &removing,
+        "t.toml",
+        &RunOptions {
+            out_dir: dir.clone(),
+            ..opts
+        },
+        &mut (),
+    )
+    .unwrap();
+    assert_eq!(s.status, "completed");
+    assert!(
+        s.lost_particles > 0 && s.final_time == 0.6,
+        "{} lost by t = {}",
+        s.lost_particles,
+        s.final_time
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
