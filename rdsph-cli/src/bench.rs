@@ -748,22 +748,14 @@ fn measure<const D: usize>(case: &Case, w: &Workload) -> Result<Measured> {
     })
 }
 
-/// Runs `sim` for `length`, checking stability after every step.
+/// Runs `sim` for `length`, checking stability after every step as a run does.
 fn advance<const D: usize, K: Kernel<D>>(
     sim: &mut Simulation<D, K>,
     length: Length,
 ) -> Result<(), String> {
     match length {
         Length::EndTime(t) => sim.advance_to(t),
-        Length::Steps(n) => {
-            for _ in 0..n {
-                sim.step();
-                if let Some(reason) = sim.check_stability() {
-                    return Err(reason);
-                }
-            }
-            Ok(())
-        }
+        Length::Steps(n) => sim.advance_steps(n),
     }
 }
 

@@ -736,6 +736,18 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
         Ok(())
     }
 
+    /// `n` steps of the current length, each followed by the stability check, as in a run;
+    /// stops early with the diagnosis if the run goes unstable.
+    pub fn advance_steps(&mut self, n: u64) -> Result<(), String> {
+        for _ in 0..n {
+            self.step();
+            if let Some(reason) = self.timed_stability_check() {
+                return Err(reason);
+            }
+        }
+        Ok(())
+    }
+
     /// Puts every fluid particle that the drift carried more than
     /// [`crate::boundary::KEEP_OUT_MARGIN`] spacings behind a wall surface back to that
     /// distance and stops its approach ([`crate::boundary::penetration`], [`crate::boundary::keep_out`]):

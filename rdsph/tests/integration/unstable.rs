@@ -219,6 +219,10 @@ fn leaving_the_domain_stops_the_run_at_that_step_or_removes_the_particle() {
     let reason = sim.advance_to(0.6).unwrap_err();
     assert!(reason.contains("left the domain"), "{reason}");
     assert_eq!(sim.steps, first_loss, "{reason}");
+    // stepping by count (the bench's way) stops at the same step with the same diagnosis
+    let mut sim = Sim::new(&stopping, "t.toml").unwrap();
+    assert_eq!(sim.advance_steps(first_loss + 50), Err(reason));
+    assert_eq!(sim.steps, first_loss);
 
     let dir = out_dir("exit-stop");
     let opts = RunOptions {
