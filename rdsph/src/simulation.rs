@@ -728,10 +728,7 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
             if self.time + self.dt > t - eps {
                 self.dt = t - self.time;
             }
-            self.step();
-            if let Some(reason) = self.timed_stability_check() {
-                return Err(reason);
-            }
+            self.checked_step()?;
         }
         Ok(())
     }
@@ -739,13 +736,13 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
     /// `n` steps of the current length, each followed by the stability check, as in a run;
     /// stops early with the diagnosis if the run goes unstable.
     pub fn advance_steps(&mut self, n: u64) -> Result<(), String> {
-        for _ in 0..n {
-            self.step();
-            if let Some(reason) = self.timed_stability_check() {
-                return Err(reason);
-            }
-        }
-        Ok(())
+        (0..n).try_for_each(|_| self.checked_step())
+    }
+
+    /// One step and the stability check after it; the diagnosis if the run went unstable.
+    fn checked_step(&mut self) -> Result<(), String> {
+        self.step();
+        self.timed_stability_check().map_or(Ok(()), Err)
     }
 
     /// Puts every fluid particle that the drift carried more than
