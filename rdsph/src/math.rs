@@ -718,7 +718,39 @@ impl<const D: usize> Matrix<D> {
     }
     /// Frobenius norm.
     pub fn norm(&self) -> Real {
-        self.0.iter().flatten().map(|x| x * x).sum::<Real>().sqrt()
+        self.norm2().sqrt()
+    }
+    /// Squared Frobenius norm, the sum of the squared entries.
+    #[inline]
+    pub fn norm2(&self) -> Real {
+        self.0.iter().flatten().map(|x| x * x).sum::<Real>()
+    }
+    /// The adjugate, `det(M) M^-1` (D = 1, 2 or 3): the transposed cofactors.
+    #[inline]
+    pub fn adjugate(&self) -> Self {
+        let m = &self.0;
+        let mut r = Self::zero();
+        match D {
+            1 => r.0[0][0] = 1.0,
+            2 => {
+                r.0[0][0] = m[1][1];
+                r.0[0][1] = -m[0][1];
+                r.0[1][0] = -m[1][0];
+                r.0[1][1] = m[0][0];
+            }
+            3 => {
+                for a in 0..3 {
+                    for b in 0..3 {
+                        // cofactor of (b, a) gives entry (a, b)
+                        let (r0, r1) = ((b + 1) % 3, (b + 2) % 3);
+                        let (c0, c1) = ((a + 1) % 3, (a + 2) % 3);
+                        r.0[a][b] = m[r0][c0] * m[r1][c1] - m[r0][c1] * m[r1][c0];
+                    }
+                }
+            }
+            _ => unreachable!("only 1-, 2- and 3-D are supported"),
+        }
+        r
     }
     /// Inverse by the adjugate, or `None` when `|det|` is below `min_det`.
     pub fn try_inverse(&self, min_det: Real) -> Option<Self> {
@@ -726,29 +758,12 @@ impl<const D: usize> Matrix<D> {
         if d.is_nan() || d.abs() <= min_det {
             return None;
         }
-        let m = &self.0;
-        let mut r = Self::zero();
-        match D {
-            1 => r.0[0][0] = 1.0 / d,
-            2 => {
-                r.0[0][0] = m[1][1] / d;
-                r.0[0][1] = -m[0][1] / d;
-                r.0[1][0] = -m[1][0] / d;
-                r.0[1][1] = m[0][0] / d;
-            }
-            3 => {
-                for a in 0..3 {
-                    for b in 0..3 {
-                        // cofactor of (b, a) gives entry (a, b) of the inverse
-                        let (r0, r1) = ((b + 1) % 3, (b + 2) % 3);
-                        let (c0, c1) = ((a + 1) % 3, (a + 2) % 3);
-                        r.0[a][b] = (m[r0][c0] * m[r1][c1] - m[r0][c1] * m[r1][c0]) / d;
-                    }
-                }
-            }
-            _ => unreachable!("only 1-, 2- and 3-D are supported"),
-        }
-        Some(r)
+        Some(self.adjugate().over(d))
+    }
+    /// Every entry divided by `d` (a division each, not a product with `1/d`).
+    #[inline]
+    pub fn over(&self, d: Real) -> Self {
+        Matrix(self.0.map(|row| row.map(|x| x / d)))
     }
 }
 

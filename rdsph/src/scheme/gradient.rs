@@ -269,11 +269,26 @@ impl<const D: usize, S: Stored> FromIterator<Slopes<D, S>> for SlopeField<D, S> 
     }
 }
 
+/// Below this `|det M|` the correction matrix is singular (`M` is about the identity in a
+/// full support).
+const MIN_DET: Real = 1e-12;
+
 /// Inverse of the correction matrix when it is well conditioned (see module docs).
+///
+/// `rcond = D / (|M| |M^-1|) = D |det M| / (|M| |adj M|)`, so `rcond >= MIN_RCOND` is tested
+/// squared, `(D det M)^2 >= MIN_RCOND^2 |M|^2 |adj M|^2`: the branch then waits on
+/// products only, while the inverse's divisions run beside it. With a square root and a
+/// division chained after those divisions, this was the gradient sweep's `finish`, 5 % of
+/// an R-div(u) step.
+#[inline]
 pub fn correction_inverse<const D: usize>(m: &Matrix<D>) -> Option<Matrix<D>> {
-    let inv = m.try_inverse(1e-12)?;
-    let rcond = D as Real / (m.norm() * inv.norm());
-    (rcond >= MIN_RCOND).then_some(inv)
+    let det = m.det();
+    if det.is_nan() || det.abs() <= MIN_DET {
+        return None;
+    }
+    let adj = m.adjugate();
+    let well = (D as Real * det).powi(2) >= MIN_RCOND * MIN_RCOND * m.norm2() * adj.norm2();
+    well.then(|| adj.over(det))
 }
 
 /// The gradient sweep. It writes a record `O` per particle: the whole [`Gradients`] (the
@@ -520,6 +535,66 @@ mod tests {
             );
         }
         assert_eq!(Slopes::<D>::LEN, D + D * (D + 1) / 2);
+    }
+
+    /// The squared test of `correction_inverse` gives the verdict of `rcond >= MIN_RCOND`
+    /// computed as written in the module docs, and its inverse is bitwise `try_inverse`'s,
+    /// over matrices from the identity to singular ones, 2-D and 3-D.
+    fn correction_inverse_is_the_rcond_test<const D: usize>() {
+        let mut state = 0xc0de_u64 + D as u64;
+        let mut uniform = |lo: Real, hi: Real| {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            lo + (hi - lo) * ((state >> 11) as Real / (1u64 << 53) as Real)
+        };
+        let (mut kept, mut refused) = (0, 0);
+        for _ in 0..20_000 {
+            // one direction squeezed by up to 10^3, the others about 1, plus noise
+            let squeeze = 10f64.powf(uniform(-3.0, 0.0));
+            let m = Matrix::<D>(std::array::from_fn(|a| {
+                std::array::from_fn(|b| {
+                    let diag = if a == b {
+                        if a == 0 {
+                            squeeze
+                        } else {
+                            1.0
+                        }
+                    } else {
+                        0.0
+                    };
+                    diag + uniform(-0.3, 0.3)
+                })
+            }));
+            let got = correction_inverse(&m);
+            let Some(inv) = m.try_inverse(MIN_DET) else {
+                assert!(got.is_none());
+                continue;
+            };
+            let rcond = D as Real / (m.norm() * inv.norm());
+            if (rcond - MIN_RCOND).abs() < 1e-12 {
+                continue;
+            }
+            assert_eq!(got.is_some(), rcond >= MIN_RCOND, "rcond {rcond}, {m:?}");
+            if let Some(g) = got {
+                kept += 1;
+                for a in 0..D {
+                    for b in 0..D {
+                        assert_eq!(g.0[a][b].to_bits(), inv.0[a][b].to_bits());
+                    }
+                }
+            } else {
+                refused += 1;
+            }
+        }
+        // both verdicts were exercised
+        assert!(kept > 1000 && refused > 1000, "kept {kept}, refused {refused}");
+    }
+
+    #[test]
+    fn correction_inverse_tests_rcond_squared() {
+        correction_inverse_is_the_rcond_test::<2>();
+        correction_inverse_is_the_rcond_test::<3>();
     }
 
     #[test]
