@@ -588,7 +588,10 @@ mod tests {
             }
         }
         // both verdicts were exercised
-        assert!(kept > 1000 && refused > 1000, "kept {kept}, refused {refused}");
+        assert!(
+            kept > 1000 && refused > 1000,
+            "kept {kept}, refused {refused}"
+        );
     }
 
     #[test]
