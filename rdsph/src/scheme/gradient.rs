@@ -497,17 +497,23 @@ mod tests {
         });
     }
 
-    /// A velocity gradient with rotation: the strain rate's slope of `u . e` along a pair
-    /// is that of the whole gradient, `e . (grad u) x_ji`, the same bitwise seen from `j`,
-    /// and the record packs to `D + D(D+1)/2` values and back.
-    fn strain_slope_is_the_gradients<const D: usize>() {
-        let mut state = 0x5eed_u64 + D as u64;
-        let mut uniform = |lo: Real, hi: Real| {
+    /// Uniform numbers in `[lo, hi)` from a linear congruential generator seeded with
+    /// `seed`: the same sequence on every run.
+    fn uniform_from(seed: u64) -> impl FnMut(Real, Real) -> Real {
+        let mut state = seed;
+        move |lo, hi| {
             state = state
                 .wrapping_mul(6364136223846793005)
                 .wrapping_add(1442695040888963407);
             lo + (hi - lo) * ((state >> 11) as Real / (1u64 << 53) as Real)
-        };
+        }
+    }
+
+    /// A velocity gradient with rotation: the strain rate's slope of `u . e` along a pair
+    /// is that of the whole gradient, `e . (grad u) x_ji`, the same bitwise seen from `j`,
+    /// and the record packs to `D + D(D+1)/2` values and back.
+    fn strain_slope_is_the_gradients<const D: usize>() {
+        let mut uniform = uniform_from(0x5eed_u64 + D as u64);
         for _ in 0..200 {
             let g = Gradients::<D> {
                 p: Vector(std::array::from_fn(|_| uniform(-1e4, 1e4))),
@@ -541,13 +547,7 @@ mod tests {
     /// computed as written in the module docs, and its inverse is bitwise `try_inverse`'s,
     /// over matrices from the identity to singular ones, 2-D and 3-D.
     fn correction_inverse_is_the_rcond_test<const D: usize>() {
-        let mut state = 0xc0de_u64 + D as u64;
-        let mut uniform = |lo: Real, hi: Real| {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            lo + (hi - lo) * ((state >> 11) as Real / (1u64 << 53) as Real)
-        };
+        let mut uniform = uniform_from(0xc0de_u64 + D as u64);
         let (mut kept, mut refused) = (0, 0);
         for _ in 0..20_000 {
             // one direction squeezed by up to 10^3, the others about 1, plus noise
