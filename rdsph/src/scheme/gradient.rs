@@ -277,9 +277,10 @@ const MIN_DET: Real = 1e-12;
 ///
 /// `rcond = D / (|M| |M^-1|) = D |det M| / (|M| |adj M|)`, so `rcond >= MIN_RCOND` is tested
 /// squared, `(D det M)^2 >= MIN_RCOND^2 |M|^2 |adj M|^2`: the branch then waits on
-/// products only, while the inverse's divisions run beside it. With a square root and a
-/// division chained after those divisions, this was the gradient sweep's `finish`, 5 % of
-/// an R-div(u) step.
+/// products only, while the inverse's divisions run beside it. With two square roots and
+/// a division chained after those divisions, the gradient sweep's `finish` took 3.7 % of
+/// an R-div(u) step's samples (2.2 % with this form; docs/performance.md, nineteenth
+/// session).
 #[inline]
 pub fn correction_inverse<const D: usize>(m: &Matrix<D>) -> Option<Matrix<D>> {
     let det = m.det();
