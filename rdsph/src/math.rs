@@ -752,12 +752,15 @@ impl<const D: usize> Matrix<D> {
         }
         r
     }
+    /// The determinant, or `None` when it is NaN or `|det|` is not above `min_det`.
+    #[inline]
+    pub fn regular_det(&self, min_det: Real) -> Option<Real> {
+        let d = self.det();
+        (d.abs() > min_det).then_some(d)
+    }
     /// Inverse by the adjugate, or `None` when `|det|` is below `min_det`.
     pub fn try_inverse(&self, min_det: Real) -> Option<Self> {
-        let d = self.det();
-        if d.is_nan() || d.abs() <= min_det {
-            return None;
-        }
+        let d = self.regular_det(min_det)?;
         Some(self.adjugate().over(d))
     }
     /// Every entry divided by `d` (a division each, not a product with `1/d`).

@@ -283,10 +283,7 @@ const MIN_DET: Real = 1e-12;
 /// session).
 #[inline]
 pub fn correction_inverse<const D: usize>(m: &Matrix<D>) -> Option<Matrix<D>> {
-    let det = m.det();
-    if det.is_nan() || det.abs() <= MIN_DET {
-        return None;
-    }
+    let det = m.regular_det(MIN_DET)?;
     let adj = m.adjugate();
     let well = (D as Real * det).powi(2) >= MIN_RCOND * MIN_RCOND * m.norm2() * adj.norm2();
     well.then(|| adj.over(det))
@@ -555,14 +552,10 @@ mod tests {
             let squeeze = 10f64.powf(uniform(-3.0, 0.0));
             let m = Matrix::<D>(std::array::from_fn(|a| {
                 std::array::from_fn(|b| {
-                    let diag = if a == b {
-                        if a == 0 {
-                            squeeze
-                        } else {
-                            1.0
-                        }
-                    } else {
-                        0.0
+                    let diag = match (a == b, a) {
+                        (true, 0) => squeeze,
+                        (true, _) => 1.0,
+                        _ => 0.0,
                     };
                     diag + uniform(-0.3, 0.3)
                 })
