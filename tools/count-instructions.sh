@@ -7,10 +7,10 @@
 #   tools/count-instructions.sh [SCHEME ...]     default: classical rdivu
 #   END_TIME=0.0005 tools/count-instructions.sh rdivu
 #
-# The counted binary is the ordinary release build: its pair loops take the `avx2+fma`
-# path (`rdsph::arch`) where the CPU (as valgrind reports it) has AVX2 and FMA, and no
-# AVX-512 instruction, which valgrind 3.19 cannot decode, is in it. Each scheme takes
-# about 90 s under valgrind at the default end time.
+# The counted binary is the ordinary release build, on its `avx2+fma` arithmetic path
+# (`rdsph::arch`; `RDSPH_SIMD=portable` counts the portable one): valgrind 3.19 cannot
+# decode AVX-512, and that path has none. Its results are bitwise those of every path.
+# Each scheme takes about 90 s under valgrind at the default end time.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 for tool in valgrind callgrind_annotate; do
@@ -28,7 +28,7 @@ tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 printf '%-10s %8s %6s %16s %22s\n' scheme particles steps instructions "per particle-step"
 for scheme in "${schemes[@]}"; do
-  valgrind --tool=callgrind --callgrind-out-file="$tmp/$scheme.cg" --log-file="$tmp/$scheme.vg" "$bin" run \
+  RDSPH_SIMD=${RDSPH_SIMD:-avx2+fma} valgrind --tool=callgrind --callgrind-out-file="$tmp/$scheme.cg" --log-file="$tmp/$scheme.vg" "$bin" run \
     cases/bench_dambreak.toml --threads 1 --set end_time="$end" --scheme "$scheme" \
     --out "$tmp/$scheme" --quiet >"$tmp/$scheme.log" 2>&1 || {
     echo "count-instructions: the $scheme run failed:" >&2

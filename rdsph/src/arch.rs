@@ -1,7 +1,10 @@
 //! The arithmetic path: which instructions the pair loops run on, chosen at run time.
 //!
-//! Two paths, with the same bits:
+//! Three paths, with the same bits:
 //!
+//! - `avx512`, on an x86-64 CPU with AVX-512 (F, VL, BW, DQ, CD: the x86-64-v4 feature
+//!   set): the `avx2+fma` code compiled for those features too, which gives it 32 vector
+//!   registers instead of 16 (the lanes stay 256-bit);
 //! - `avx2+fma`, on an x86-64 CPU with AVX2 and FMA (the x86-64-v3 feature set; Intel
 //!   since 2013, AMD since 2015): the pair loops run their SIMD lane forms
 //!   ([`crate::math::Lanes`], four `f64` pairs per AVX instruction, and
@@ -15,9 +18,9 @@
 //! No AVX instruction executes unless the CPU reported the features
 //! (`std::is_x86_feature_detected!`): every build, whatever its `RUSTFLAGS`, runs on any
 //! CPU of its target. The lane operations are AVX intrinsics, which only the `avx2+fma`
-//! path reaches: the driver ([`crate::pairloop`]) hands lanes to the interactions only
-//! inside [`dispatch_lanes`]'s first closure (debug builds check every lane operation,
-//! [`check_lanes`]).
+//! and `avx512` paths reach: the driver ([`crate::pairloop`]) hands lanes to the
+//! interactions only inside [`dispatch_lanes`]'s first closure (debug builds check every
+//! lane operation, [`check_lanes`]).
 //!
 //! Why the bits are the same: the lane forms give, lane by lane, bitwise what the one-pair
 //! forms give (the contract of [`crate::pairloop::Interaction::fluid_lanes`], tested for
@@ -26,19 +29,24 @@
 //! comparison (`min`, `max`, the select: `a < b ? a : b`), a sign-bit operation (`neg`,
 //! `abs`) or a rounding conversion (`f64` to `f32`, to nearest), all exactly specified,
 //! and the partial sums take the same terms in the same order. [`crate::math::Scalar::mul_add`]
-//! is always the fused multiply-add, one rounding: an FMA instruction on the `avx2+fma`
-//! path, the `fma` routine the toolchain links (hardware where the CPU has it, else a
-//! correctly rounded software routine, slow but exact) on the portable path. Rust never
-//! fuses or reorders floating-point operations by itself. Mixed precision's portable form
-//! evaluates the pair function in `f32` one pair at a time
+//! is always the fused multiply-add, one rounding: an FMA instruction on the AVX paths,
+//! the `fma` routine the toolchain links (hardware where the CPU has it, else a correctly
+//! rounded software routine, slow but exact) on the portable path. Rust never fuses or
+//! reorders floating-point operations by itself, and the instruction set changes no
+//! result of an exactly specified operation. Mixed precision's portable form evaluates
+//! the pair function in `f32` one pair at a time
 //! ([`crate::pairloop::Interaction::fluid32`]), lane for lane the `f32` lanes. A run, a
-//! checkpoint and a resumed run therefore have the same bits on either path
+//! checkpoint and a resumed run therefore have the same bits on every path
 //! (`docs/reliability.md`, "Arithmetic paths and bits"; tested by `tests/simd_paths.rs` of
 //! `rdsph-cli`).
+//!
+//! `RDSPH_SIMD=NAME` in the environment asks for a path by name (`portable`, `avx2+fma`,
+//! `avx512`): the fastest path the CPU has that is not faster than that one. It is read
+//! once, at the first sweep.
 
 use std::sync::atomic::{AtomicU8, Ordering};
 
-/// The environment variable that can force the portable path: `RDSPH_SIMD=portable`.
+/// The environment variable that chooses a path by name, e.g. `RDSPH_SIMD=portable`.
 pub const ENV: &str = "RDSPH_SIMD";
 
 /// What every path's results are, bit for bit, as a checkpoint records it
@@ -57,17 +65,21 @@ pub enum Path {
     /// set (those and BMI1, BMI2, LZCNT, MOVBE, F16C, POPCNT, SSE3 to SSE4.2), which every
     /// CPU with AVX2 and FMA has.
     Avx2Fma,
+    /// x86-64 with AVX-512 F, VL, BW, DQ and CD (x86-64-v4): the lane forms compiled for
+    /// those features and the x86-64-v3 ones.
+    Avx512,
 }
 
 impl Path {
     /// Every path, the fastest first.
-    pub const ALL: [Path; 2] = [Path::Avx2Fma, Path::Portable];
+    pub const ALL: [Path; 3] = [Path::Avx512, Path::Avx2Fma, Path::Portable];
 
     /// The name `summary.json`, `bench.json`, checkpoints and messages give it.
     pub fn name(self) -> &'static str {
         match self {
             Path::Portable => "portable",
             Path::Avx2Fma => "avx2+fma",
+            Path::Avx512 => "avx512",
         }
     }
 
@@ -102,8 +114,18 @@ impl Path {
                     && has!("sse4.1")
                     && has!("sse4.2")
             }
+            #[cfg(target_arch = "x86_64")]
+            Path::Avx512 => {
+                use std::is_x86_feature_detected as has;
+                Path::Avx2Fma.available()
+                    && has!("avx512f")
+                    && has!("avx512vl")
+                    && has!("avx512bw")
+                    && has!("avx512dq")
+                    && has!("avx512cd")
+            }
             #[cfg(not(target_arch = "x86_64"))]
-            Path::Avx2Fma => false,
+            Path::Avx2Fma | Path::Avx512 => false,
         }
     }
 }
@@ -117,8 +139,9 @@ impl std::fmt::Display for Path {
 /// The chosen path: 0 before the first [`active`], else 1 + its index in [`Path::ALL`].
 static ACTIVE: AtomicU8 = AtomicU8::new(0);
 
-/// The path this process runs on: the fastest the CPU has, unless `RDSPH_SIMD=portable`.
-/// Chosen at the first call and fixed from then on.
+/// The path this process runs on: the fastest the CPU has, or, with `RDSPH_SIMD=NAME`,
+/// the fastest it has that is not faster than that one. Chosen at the first call and
+/// fixed from then on.
 #[inline]
 pub fn active() -> Path {
     match ACTIVE.load(Ordering::Relaxed) {
@@ -129,41 +152,39 @@ pub fn active() -> Path {
 
 #[cold]
 fn choose() -> Path {
-    let forced = std::env::var(ENV).is_ok_and(|v| v.trim() == Path::Portable.name());
-    let path = if forced {
-        Path::Portable
-    } else {
-        Path::ALL
-            .into_iter()
-            .find(|p| p.available())
-            .unwrap_or(Path::Portable)
-    };
-    let k = Path::ALL.iter().position(|&p| p == path).expect("a path") as u8 + 1;
+    let asked = std::env::var(ENV)
+        .ok()
+        .and_then(|v| Path::from_name(v.trim()))
+        .unwrap_or(Path::ALL[0]);
+    let from = Path::ALL.iter().position(|&p| p == asked).expect("a path");
+    let k = (from..Path::ALL.len())
+        .find(|&k| Path::ALL[k].available())
+        .expect("the portable path runs anywhere");
     // two threads choosing at once choose the same
-    ACTIVE.store(k, Ordering::Relaxed);
-    path
+    ACTIVE.store(k as u8 + 1, Ordering::Relaxed);
+    Path::ALL[k]
 }
 
-/// Runs `f` on the [`active`] path: compiled for its features where it is `avx2+fma`.
-/// For code that is the same on both paths (no lanes), which gains from the encoding
+/// Runs `f` on the [`active`] path: compiled for its features where it is an AVX one.
+/// For code that is the same on every path (no lanes), which gains from the encoding
 /// alone: `mul_add` an instruction rather than a call. `f` should be an
 /// `#[inline(always)]` closure whose hot calls are inlined too: only code inlined into
 /// the path's function is compiled for its features.
 #[inline(always)]
 pub fn dispatch<R>(f: impl FnOnce() -> R) -> R {
     match active() {
+        // SAFETY (both): the function needs the features `Path::available` tests, and
+        // `active` is that path only where the CPU has them (`choose`)
         #[cfg(target_arch = "x86_64")]
-        Path::Avx2Fma => {
-            // SAFETY: `avx2_fma` needs the features `Path::available` tests; `active` is
-            // `Avx2Fma` only where the CPU has them (`choose`)
-            unsafe { avx2_fma(f) }
-        }
+        Path::Avx512 => unsafe { avx512(f) },
+        #[cfg(target_arch = "x86_64")]
+        Path::Avx2Fma => unsafe { avx2_fma(f) },
         _ => f(),
     }
 }
 
-/// Runs `lanes(arg)` (code that may use the lane types' operations) on the `avx2+fma`
-/// path, compiled for its features, where that path is [`active`]; else `one_pair(arg)`
+/// Runs `lanes(arg)` (code that may use the lane types' operations) on the [`active`]
+/// path, compiled for its features, where that path is an AVX one; else `one_pair(arg)`
 /// (code without them, the same bits). On targets other than x86-64, where the lane
 /// operations are plain loops, always `lanes(arg)`. (`arg`: what both would borrow
 /// mutably.)
@@ -176,15 +197,19 @@ pub fn dispatch_lanes<A, R>(
     #[cfg(target_arch = "x86_64")]
     {
         match active() {
-            Path::Avx2Fma => {
-                // SAFETY: as in `dispatch`
-                unsafe {
-                    avx2_fma(
-                        #[inline(always)]
-                        move || lanes(arg),
-                    )
-                }
-            }
+            // SAFETY (both): as in `dispatch`
+            Path::Avx512 => unsafe {
+                avx512(
+                    #[inline(always)]
+                    move || lanes(arg),
+                )
+            },
+            Path::Avx2Fma => unsafe {
+                avx2_fma(
+                    #[inline(always)]
+                    move || lanes(arg),
+                )
+            },
             Path::Portable => one_pair(arg),
         }
     }
@@ -199,23 +224,23 @@ pub fn dispatch_lanes<A, R>(
 /// lane operations, or compare the paths, in one process).
 #[inline(always)]
 pub fn on<R>(path: Path, f: impl FnOnce() -> R) -> Option<R> {
+    if !path.available() {
+        return None;
+    }
     match path {
-        Path::Portable => Some(f()),
-        Path::Avx2Fma => {
-            #[cfg(target_arch = "x86_64")]
-            if path.available() {
-                // SAFETY: `avx2_fma` needs the features `Path::available` tests, and the
-                // CPU has them (the test above)
-                return Some(unsafe { avx2_fma(f) });
-            }
-            None
-        }
+        // SAFETY (both): the function needs the features `Path::available` tests, and the
+        // CPU has them (the test above)
+        #[cfg(target_arch = "x86_64")]
+        Path::Avx512 => Some(unsafe { avx512(f) }),
+        #[cfg(target_arch = "x86_64")]
+        Path::Avx2Fma => Some(unsafe { avx2_fma(f) }),
+        _ => Some(f()),
     }
 }
 
-/// Runs `f`, which uses the lane types' operations, where they may run: on the
-/// `avx2+fma` path where the CPU has it, on any other target as it is; `None` on an
-/// x86-64 CPU without AVX2 and FMA (for tests).
+/// Runs `f`, which uses the lane types' operations, where they may run: on the fastest
+/// AVX path the CPU has, on any other target as it is; `None` on an x86-64 CPU without
+/// AVX2 and FMA (for tests).
 #[inline(always)]
 pub fn with_lanes<R>(f: impl FnOnce() -> R) -> Option<R> {
     if cfg!(target_arch = "x86_64") {
@@ -225,10 +250,11 @@ pub fn with_lanes<R>(f: impl FnOnce() -> R) -> Option<R> {
     }
 }
 
-/// A function compiled for the features of [`Path::Avx2Fma`] (x86-64 only): `v3_fn! {
-/// fn f(..) {..} }`. Calling it is sound only on that path.
-macro_rules! v3_fn {
-    ($(#[$m:meta])* $v:vis fn $($rest:tt)*) => {
+/// A function compiled for the features of an AVX path (x86-64 only): `simd_fn! { v3,
+/// fn f(..) {..} }` for [`Path::Avx2Fma`], `v4` for [`Path::Avx512`]. Calling it is
+/// sound only on that path (or a faster one).
+macro_rules! simd_fn {
+    (v3, $(#[$m:meta])* $v:vis fn $($rest:tt)*) => {
         $(#[$m])*
         #[cfg(target_arch = "x86_64")]
         #[target_feature(
@@ -236,28 +262,43 @@ macro_rules! v3_fn {
         )]
         $v fn $($rest)*
     };
+    (v4, $(#[$m:meta])* $v:vis fn $($rest:tt)*) => {
+        $(#[$m])*
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(
+            enable = "avx,avx2,fma,bmi1,bmi2,lzcnt,movbe,f16c,popcnt,sse3,ssse3,sse4.1,sse4.2,avx512f,avx512vl,avx512bw,avx512dq,avx512cd"
+        )]
+        $v fn $($rest)*
+    };
 }
-pub(crate) use v3_fn;
+pub(crate) use simd_fn;
 
-/// `f()` compiled for x86-64-v3 ([`Path::Avx2Fma`]): the code of `f` inlined here uses
-/// its features.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(
-    enable = "avx,avx2,fma,bmi1,bmi2,lzcnt,movbe,f16c,popcnt,sse3,ssse3,sse4.1,sse4.2"
-)]
-fn avx2_fma<R>(f: impl FnOnce() -> R) -> R {
-    #[cfg(debug_assertions)]
-    let _inside = Inside::enter();
-    f()
+simd_fn! { v3,
+    /// `f()` compiled for [`Path::Avx2Fma`]: the code of `f` inlined here uses its
+    /// features.
+    fn avx2_fma<R>(f: impl FnOnce() -> R) -> R {
+        #[cfg(debug_assertions)]
+        let _inside = Inside::enter();
+        f()
+    }
+}
+
+simd_fn! { v4,
+    /// `f()` compiled for [`Path::Avx512`].
+    fn avx512<R>(f: impl FnOnce() -> R) -> R {
+        #[cfg(debug_assertions)]
+        let _inside = Inside::enter();
+        f()
+    }
 }
 
 #[cfg(all(target_arch = "x86_64", debug_assertions))]
 thread_local! {
-    /// How deep this thread is in `avx2_fma` (debug builds).
+    /// How deep this thread is in the AVX paths' functions (debug builds).
     static DEPTH: std::cell::Cell<u32> = const { std::cell::Cell::new(0) };
 }
 
-/// Marks this thread as inside `avx2_fma` while it lives (debug builds).
+/// Marks this thread as on an AVX path while it lives (debug builds).
 #[cfg(all(target_arch = "x86_64", debug_assertions))]
 struct Inside;
 
@@ -277,14 +318,14 @@ impl Drop for Inside {
 }
 
 /// Debug builds: panics where a lane operation (an AVX intrinsic on x86-64) runs outside
-/// the `avx2+fma` path, where a CPU without AVX would stop with "illegal instruction".
-/// Release builds: nothing.
+/// an AVX path, where a CPU without AVX would stop with "illegal instruction". Release
+/// builds: nothing.
 #[inline(always)]
 pub(crate) fn check_lanes() {
     #[cfg(all(target_arch = "x86_64", debug_assertions))]
     assert!(
         DEPTH.with(|d| d.get()) > 0,
-        "a lane operation outside the avx2+fma path (arch::dispatch_lanes, arch::with_lanes)"
+        "a lane operation outside the AVX paths (arch::dispatch_lanes, arch::with_lanes)"
     );
 }
 
@@ -297,16 +338,16 @@ mod tests {
         for p in Path::ALL {
             assert_eq!(Path::from_name(p.name()), Some(p));
             assert_eq!(p.bits(), BITS);
+            assert_eq!(on(p, || 3).is_some(), p.available());
         }
-        assert_eq!(Path::from_name("avx512"), None);
+        assert_eq!(Path::from_name("avx1024"), None);
         assert!(active().available());
         assert!(Path::Portable.available());
+        assert!(!Path::Avx512.available() || Path::Avx2Fma.available());
         assert_eq!(dispatch(|| 1 + 1), 2);
         assert_eq!(
             dispatch_lanes(1, |a| a, |a| a + 1),
             if active() == Path::Portable { 2 } else { 1 }
         );
-        assert_eq!(on(Path::Portable, || 3), Some(3));
-        assert_eq!(on(Path::Avx2Fma, || 4).is_some(), Path::Avx2Fma.available());
     }
 }

@@ -429,7 +429,7 @@ impl<const D: usize, K: Kernel<D>> Neighbourhood<'_, D, K> {
     /// nothing in the loop writes to them), which the compiler may inline.
     ///
     /// # Safety
-    /// Only on the `avx2+fma` path, on a CPU that has its features ([`crate::arch`]).
+    /// Only on an AVX path, on a CPU that has its features ([`crate::arch`]).
     #[inline(always)]
     unsafe fn one_lanes<I: Interaction<D>, const MIXED: bool>(
         &self,
@@ -438,16 +438,28 @@ impl<const D: usize, K: Kernel<D>> Neighbourhood<'_, D, K> {
     ) -> I::Out {
         #[cfg(target_arch = "x86_64")]
         {
-            // SAFETY: the caller's contract
-            unsafe { self.one_v3::<I, MIXED>(i, inter) }
+            // SAFETY: the caller's contract: `active` is an AVX path, one the CPU has
+            unsafe {
+                match arch::active() {
+                    arch::Path::Avx512 => self.one_v4::<I, MIXED>(i, inter),
+                    _ => self.one_v3::<I, MIXED>(i, inter),
+                }
+            }
         }
         #[cfg(not(target_arch = "x86_64"))]
         self.one_in::<I, MIXED, true>(i, inter)
     }
 
-    arch::v3_fn! {
-        /// [`Neighbourhood::one_lanes`] on x86-64.
+    arch::simd_fn! { v3,
+        /// [`Neighbourhood::one_lanes`] on [`arch::Path::Avx2Fma`].
         fn one_v3<I: Interaction<D>, const MIXED: bool>(&self, i: usize, inter: &I) -> I::Out {
+            self.one_in::<I, MIXED, true>(i, inter)
+        }
+    }
+
+    arch::simd_fn! { v4,
+        /// [`Neighbourhood::one_lanes`] on [`arch::Path::Avx512`].
+        fn one_v4<I: Interaction<D>, const MIXED: bool>(&self, i: usize, inter: &I) -> I::Out {
             self.one_in::<I, MIXED, true>(i, inter)
         }
     }
