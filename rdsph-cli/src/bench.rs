@@ -593,7 +593,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         comparisons: Vec::new(),
         host: Vec::new(),
     };
-    println!("arithmetic path: {}", report.simd);
+    eprintln!("bench: arithmetic path {} (rdsph::arch)", report.simd);
     print_header();
     for round in 0..args.repeat {
         if args.repeat > 1 {

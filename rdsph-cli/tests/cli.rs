@@ -479,6 +479,8 @@ fn bench_quick_prints_a_table_and_writes_every_workload() {
         serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     assert_eq!(v["quick"], true);
     assert_eq!(v["threads"], serde_json::json!([1]));
+    let simd = v["simd"].as_str().unwrap();
+    assert!(rdsph::arch::Path::from_name(simd).is_some(), "{simd}");
     let ws = v["workloads"].as_array().unwrap();
     let names: Vec<&str> = ws.iter().map(|w| w["name"].as_str().unwrap()).collect();
     assert_eq!(names, BENCH_WORKLOADS);

@@ -1,10 +1,10 @@
 //! The arithmetic paths give the same bits (`rdsph::arch`, docs/reliability.md,
 //! "Arithmetic paths and bits"): short runs of every scheme, both precisions, particle
-//! shifting and 3-D, once on the path this CPU chooses and once on the portable path
-//! (`RDSPH_SIMD=portable`), write byte for byte the same `run.csv` and snapshots, and
-//! `summary.json` names the path each ran on. On a CPU without AVX2 and FMA both runs are
-//! portable, and the test checks only that.
+//! shifting and 3-D, on every path this CPU has (`RDSPH_SIMD=NAME`), write byte for byte
+//! the same `run.csv` and snapshots as on the portable path, and `summary.json` names the
+//! path each ran on. On a CPU without AVX2 and FMA there is only the portable path.
 
+use rdsph::arch::Path as Simd;
 use std::path::Path;
 use std::process::Command;
 
@@ -14,24 +14,21 @@ const CASES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../cases");
 mod common;
 use common::TempDir;
 
-/// Runs `case` with `args` into `out`, on the portable path or the chosen one; returns the
-/// path `summary.json` names.
-fn run(case: &str, args: &[&str], out: &Path, portable: bool) -> String {
-    let mut c = Command::new(BIN);
-    c.args([
-        "run",
-        &format!("{CASES}/{case}"),
-        "--out",
-        out.to_str().unwrap(),
-    ])
-    .args(["--quiet", "--threads=2"])
-    .args(args);
-    if portable {
-        c.env("RDSPH_SIMD", "portable");
-    } else {
-        c.env_remove("RDSPH_SIMD");
-    }
-    let o = c.output().unwrap();
+/// Runs `case` with `args` into `out` with `RDSPH_SIMD=path`; returns the path
+/// `summary.json` names.
+fn run(case: &str, args: &[&str], out: &Path, path: &str) -> String {
+    let o = Command::new(BIN)
+        .args([
+            "run",
+            &format!("{CASES}/{case}"),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .args(["--quiet", "--threads=2"])
+        .args(args)
+        .env("RDSPH_SIMD", path)
+        .output()
+        .unwrap();
     assert!(
         o.status.success(),
         "{case} {args:?}: {}",
@@ -100,11 +97,12 @@ fn every_path_writes_the_same_bits() {
             &["--end-time", "0.003", "--scheme", "rdivu"],
         ),
     ];
-    let chosen = rdsph::arch::Path::ALL
+    let paths: Vec<&str> = Simd::ALL
         .into_iter()
-        .find(|p| p.available())
-        .unwrap()
-        .name();
+        .filter(|p| p.available())
+        .map(Simd::name)
+        .collect();
+    println!("paths on this CPU: {paths:?}");
     for (name, case, args) in runs {
         let mut all: Vec<&str> = Vec::new();
         if !args.contains(&"--end-time") {
@@ -113,12 +111,12 @@ fn every_path_writes_the_same_bits() {
             all.extend(["--set", "output_interval=0.001"]);
         }
         all.extend(args);
-        let (a, b) = (
-            TempDir::new(&format!("{name}_chosen")),
-            TempDir::new(&format!("{name}_portable")),
-        );
-        assert_eq!(run(case, &all, &a.0, false), chosen, "{name}");
-        assert_eq!(run(case, &all, &b.0, true), "portable", "{name}");
-        assert_same_outputs(&a.0, &b.0, name);
+        let portable = TempDir::new(&format!("{name}_portable"));
+        assert_eq!(run(case, &all, &portable.0, "portable"), "portable");
+        for path in paths.iter().filter(|&&p| p != "portable") {
+            let dir = TempDir::new(&format!("{name}_{path}"));
+            assert_eq!(run(case, &all, &dir.0, path), *path, "{name}");
+            assert_same_outputs(&portable.0, &dir.0, &format!("{name} on {path}"));
+        }
     }
 }

@@ -183,31 +183,49 @@ pub fn dispatch<R>(f: impl FnOnce() -> R) -> R {
     }
 }
 
-/// Runs `lanes(arg)` (code that may use the lane types' operations) on the [`active`]
-/// path, compiled for its features, where that path is an AVX one; else `one_pair(arg)`
-/// (code without them, the same bits). On targets other than x86-64, where the lane
-/// operations are plain loops, always `lanes(arg)`. (`arg`: what both would borrow
+/// Proof that the lane forms may run here: on x86-64, an AVX path the CPU has (made only
+/// by [`dispatch_lanes`], which hands it to the code it runs on such a path); elsewhere
+/// anywhere.
+#[derive(Clone, Copy, Debug)]
+pub struct LaneForms {
+    path: Path,
+}
+
+impl LaneForms {
+    /// The path: [`Path::Avx512`] or [`Path::Avx2Fma`] on x86-64, [`Path::Portable`]
+    /// elsewhere.
+    #[inline(always)]
+    pub fn path(self) -> Path {
+        self.path
+    }
+}
+
+/// Runs `lanes(arg, proof)` (code that may use the lane types' operations) on the
+/// [`active`] path, compiled for its features, where that path is an AVX one; else
+/// `one_pair(arg)` (code without them, the same bits). On targets other than x86-64, where
+/// the lane operations are plain loops, always `lanes`. (`arg`: what both would borrow
 /// mutably.)
 #[inline(always)]
 pub fn dispatch_lanes<A, R>(
     arg: A,
-    lanes: impl FnOnce(A) -> R,
+    lanes: impl FnOnce(A, LaneForms) -> R,
     one_pair: impl FnOnce(A) -> R,
 ) -> R {
     #[cfg(target_arch = "x86_64")]
     {
-        match active() {
+        let path = active();
+        match path {
             // SAFETY (both): as in `dispatch`
             Path::Avx512 => unsafe {
                 avx512(
                     #[inline(always)]
-                    move || lanes(arg),
+                    move || lanes(arg, LaneForms { path }),
                 )
             },
             Path::Avx2Fma => unsafe {
                 avx2_fma(
                     #[inline(always)]
-                    move || lanes(arg),
+                    move || lanes(arg, LaneForms { path }),
                 )
             },
             Path::Portable => one_pair(arg),
@@ -216,7 +234,12 @@ pub fn dispatch_lanes<A, R>(
     #[cfg(not(target_arch = "x86_64"))]
     {
         let _ = one_pair;
-        lanes(arg)
+        lanes(
+            arg,
+            LaneForms {
+                path: Path::Portable,
+            },
+        )
     }
 }
 
@@ -238,15 +261,18 @@ pub fn on<R>(path: Path, f: impl FnOnce() -> R) -> Option<R> {
     }
 }
 
-/// Runs `f`, which uses the lane types' operations, where they may run: on the fastest
-/// AVX path the CPU has, on any other target as it is; `None` on an x86-64 CPU without
-/// AVX2 and FMA (for tests).
+/// Runs `f`, which uses the lane types' operations, where they may run: on the
+/// `avx2+fma` path where the CPU has it, on any other target as it is; `None` on an
+/// x86-64 CPU without AVX2 and FMA (for tests).
 #[inline(always)]
-pub fn with_lanes<R>(f: impl FnOnce() -> R) -> Option<R> {
+pub fn with_lanes<R>(f: impl FnOnce(LaneForms) -> R) -> Option<R> {
     if cfg!(target_arch = "x86_64") {
-        on(Path::Avx2Fma, f)
+        let path = Path::Avx2Fma;
+        on(path, || f(LaneForms { path }))
     } else {
-        Some(f())
+        Some(f(LaneForms {
+            path: Path::Portable,
+        }))
     }
 }
 
@@ -346,8 +372,12 @@ mod tests {
         assert!(!Path::Avx512.available() || Path::Avx2Fma.available());
         assert_eq!(dispatch(|| 1 + 1), 2);
         assert_eq!(
-            dispatch_lanes(1, |a| a, |a| a + 1),
-            if active() == Path::Portable { 2 } else { 1 }
+            dispatch_lanes(1, |a, on| (a, on.path()), |a| (a + 1, Path::Portable)),
+            if active() == Path::Portable {
+                (2, Path::Portable)
+            } else {
+                (1, active())
+            }
         );
     }
 }

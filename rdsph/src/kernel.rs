@@ -293,7 +293,7 @@ mod tests {
     /// one-distance form, lane by lane, in and out of the support.
     #[test]
     fn combined_and_lane_forms_agree() {
-        crate::arch::with_lanes(|| {
+        crate::arch::with_lanes(|_| {
             use crate::math::{Lanes, LANES};
             fn check<const D: usize, K: Kernel<D>>() {
                 let k = K::new(0.013);

@@ -246,7 +246,7 @@ pub trait Scalar:
     /// rare branch of a pair function).
     fn set(&mut self, k: usize, v: Real);
     /// `self * a + b` with one rounding: the fused multiply-add, for `Real` and the lanes
-    /// alike, on every arithmetic path ([`crate::arch`]: an FMA instruction on `avx2+fma`,
+    /// alike, on every arithmetic path ([`crate::arch`]: an FMA instruction on the AVX ones,
     /// the platform's `fma` on the portable path), so that the one-pair and the lane forms
     /// of a pair function, and the paths, stay bitwise equal. Used where it keeps a pair
     /// function's symmetry exact: in dot products (`(-a) . b = -(a . b)` bitwise) and in
@@ -332,8 +332,8 @@ impl Lanes {
 /// The lane-wise operations of [`Lanes`], with exactly the results of the `Real` ones of
 /// [`Scalar`] (IEEE-754 operations are correctly rounded, and `min`, `max` and the select
 /// are defined by the same comparison). On x86-64 they are the AVX instructions
-/// themselves, one instruction on a 256-bit register each, and run only on the `avx2+fma`
-/// arithmetic path ([`crate::arch`]); elsewhere a loop over the four lanes.
+/// themselves, one instruction on a 256-bit register each, and run only on the AVX
+/// arithmetic paths ([`crate::arch`]); elsewhere a loop over the four lanes.
 #[cfg(target_arch = "x86_64")]
 mod lane_ops {
     use super::Lanes;
@@ -342,16 +342,14 @@ mod lane_ops {
     #[inline(always)]
     fn v(a: Lanes) -> __m256d {
         crate::arch::check_lanes();
-        // SAFETY: `Lanes` is four `f64` aligned to 32 bytes, the layout of `__m256d`.
-        unsafe { std::mem::transmute::<Lanes, __m256d>(a) }
+        bytemuck::must_cast(a.0)
     }
     #[inline(always)]
     fn l(a: __m256d) -> Lanes {
-        // SAFETY: as in `v`, the other way.
-        unsafe { std::mem::transmute::<__m256d, Lanes>(a) }
+        Lanes(bytemuck::must_cast(a))
     }
     // SAFETY (every `unsafe` below): the intrinsics need AVX (and FMA for `mul_add`), and
-    // the lane operations run only on the `avx2+fma` path, on a CPU that has them: the
+    // the lane operations run only on the AVX paths, on a CPU that has them: the
     // driver hands lanes to the pair functions only inside `arch::dispatch_lanes`' lane
     // closure, and tests run them through `arch::with_lanes` (`v` checks it in debug
     // builds, `arch::check_lanes`).
@@ -838,7 +836,7 @@ mod tests {
                 continue;
             };
         }
-        arch::with_lanes(|| {
+        arch::with_lanes(|_| {
             let lanes = |x: Real| Lanes::from_fn(|k| x * (k + 1) as Real);
             let got = lanes(a).mul_add(lanes(b), lanes(c));
             for k in 0..LANES {
@@ -899,7 +897,7 @@ mod tests {
     /// ([`crate::arch`]), on inputs of every kind, the roundings from `f64` included.
     #[test]
     fn lane_operations_are_the_one_pair_operations() {
-        arch::with_lanes(|| {
+        arch::with_lanes(|_| {
             for s in 0..200 {
                 let [a, b, c] = [s, s + 17, s + 5].map(|t| Lanes::from_fn(|k| awkward(t + 3 * k)));
                 type Op = fn(Real, Real, Real) -> Real;
@@ -1024,7 +1022,7 @@ mod tests {
     /// the order, that is not the sequential sum, so the test sees the order.
     #[test]
     fn partial_sums_one_by_one_and_in_lanes_agree() {
-        crate::arch::with_lanes(|| {
+        crate::arch::with_lanes(|_| {
             let terms: Vec<[Real; 2]> = (0..11)
                 .map(|m| {
                     let x = (m as Real * 0.7).sin() * 10f64.powi(m % 5 * 4);
@@ -1062,7 +1060,7 @@ mod tests {
     /// the select included.
     #[test]
     fn lanes_are_reals_lane_by_lane() {
-        crate::arch::with_lanes(|| {
+        crate::arch::with_lanes(|_| {
             let a = Lanes([1.5, -0.0, 3.0e-7, -2.5]);
             let b = Lanes([0.0, 0.0, -4.0, 7.25e3]);
             type Op = fn(Real, Real) -> Real;

@@ -24,12 +24,14 @@
 //! mixed sweep is tested against.
 //!
 //! Arithmetic path ([`crate::arch`]): each rayon task runs its particles through
-//! [`crate::arch::dispatch_lanes`]. On a CPU with AVX2 and FMA the sweep with its lane
-//! forms (the driver, the interaction, the pair function, all inlined) is compiled for
-//! those features; elsewhere the same sweep with the one-pair forms ([`Interaction::fluid`],
-//! or [`Interaction::fluid32`] for mixed precision) for the baseline: the same bits, as
-//! the lane forms' contract says. What the sweep calls out of line is compiled for the
-//! baseline: the methods of [`Interaction`] that the hot loop calls are `#[inline(always)]`.
+//! [`crate::arch::dispatch_lanes`]. On a CPU with AVX2 and FMA (or AVX-512) each
+//! particle's sweep with its lane forms (the driver, the interaction, the pair function,
+//! all inlined) is a function compiled for those features (`one_v3`, `one_v4`); elsewhere
+//! the same sweep with the one-pair forms ([`Interaction::fluid`], or
+//! [`Interaction::fluid32`] for mixed precision) is compiled for the baseline: the same
+//! bits, as the lane forms' contract says. What the sweep calls out of line is compiled
+//! for the baseline: the methods of [`Interaction`] that the hot loop calls are
+//! `#[inline(always)]` (a lane operation out of line would still be correct, but slow).
 
 use crate::arch;
 use crate::kernel::Kernel;
@@ -403,10 +405,9 @@ impl<const D: usize, K: Kernel<D>> Neighbourhood<'_, D, K> {
         arch::dispatch_lanes(
             (),
             #[inline(always)]
-            |()| match mixed {
-                // SAFETY: `dispatch_lanes` runs this closure on the `avx2+fma` path only
-                true => unsafe { self.one_lanes::<I, true>(i, inter) },
-                false => unsafe { self.one_lanes::<I, false>(i, inter) },
+            |(), on| match mixed {
+                true => self.one_lanes::<I, true>(on, i, inter),
+                false => self.one_lanes::<I, false>(on, i, inter),
             },
             #[inline(always)]
             |()| match mixed {
@@ -424,30 +425,33 @@ impl<const D: usize, K: Kernel<D>> Neighbourhood<'_, D, K> {
         Pair::from_separation(&self.kernel, xij)
     }
 
-    /// The lane forms of [`Neighbourhood::one_in`], compiled for the `avx2+fma` path's
-    /// features in a function of its own (its reference arguments tell the compiler that
-    /// nothing in the loop writes to them), which the compiler may inline.
-    ///
-    /// # Safety
-    /// Only on an AVX path, on a CPU that has its features ([`crate::arch`]).
+    /// The lane forms of [`Neighbourhood::one_in`] on the path `on` proves (an AVX path
+    /// the CPU has, [`crate::arch::dispatch_lanes`]), compiled for its features in a
+    /// function of its own (its reference arguments tell the compiler that nothing in the
+    /// loop writes to them), which the compiler may inline.
     #[inline(always)]
-    unsafe fn one_lanes<I: Interaction<D>, const MIXED: bool>(
+    fn one_lanes<I: Interaction<D>, const MIXED: bool>(
         &self,
+        on: arch::LaneForms,
         i: usize,
         inter: &I,
     ) -> I::Out {
         #[cfg(target_arch = "x86_64")]
         {
-            // SAFETY: the caller's contract: `active` is an AVX path, one the CPU has
+            // SAFETY: `on` is made only on an AVX path the CPU has, and `one_v4` and
+            // `one_v3` need that path's features
             unsafe {
-                match arch::active() {
+                match on.path() {
                     arch::Path::Avx512 => self.one_v4::<I, MIXED>(i, inter),
                     _ => self.one_v3::<I, MIXED>(i, inter),
                 }
             }
         }
         #[cfg(not(target_arch = "x86_64"))]
-        self.one_in::<I, MIXED, true>(i, inter)
+        {
+            let _ = on;
+            self.one_in::<I, MIXED, true>(i, inter)
+        }
     }
 
     arch::simd_fn! { v3,
@@ -466,7 +470,7 @@ impl<const D: usize, K: Kernel<D>> Neighbourhood<'_, D, K> {
 
     /// [`Neighbourhood::one`] with the lane width fixed at compile time (`MIXED`: the
     /// `f32` lanes), so that a sweep's loop holds one lane form only, and the forms fixed
-    /// (`LANES`: the lane forms, on the `avx2+fma` path only; else the one-pair forms).
+    /// (`LANE_FORMS`: the lane forms, on the AVX paths only; else the one-pair forms).
     #[inline(always)]
     fn one_in<I: Interaction<D>, const MIXED: bool, const LANE_FORMS: bool>(
         &self,
@@ -589,11 +593,9 @@ fn gather_in<const D: usize, K: Kernel<D>, I: Interaction<D>, E: Send, const MIX
             arch::dispatch_lanes(
                 chunk,
                 #[inline(always)]
-                |chunk| {
+                |chunk, on| {
                     for (k, o) in chunk.chunks_exact_mut(len).enumerate() {
-                        // SAFETY: `dispatch_lanes` runs this closure on the `avx2+fma`
-                        // path only
-                        put(unsafe { nb.one_lanes::<I, MIXED>(c * CHUNK + k, inter) }, o);
+                        put(nb.one_lanes::<I, MIXED>(on, c * CHUNK + k, inter), o);
                     }
                 },
                 #[inline(always)]
@@ -630,7 +632,7 @@ pub(crate) fn gather_vec_forms<const D: usize, K: Kernel<D>, I: Interaction<D>>(
     let n = nb.fluid_x.len();
     let mixed = I::LANES && inter.mixed();
     if lane_forms {
-        arch::with_lanes(|| match mixed {
+        arch::with_lanes(|_| match mixed {
             true => (0..n)
                 .map(|i| nb.one_in::<I, true, true>(i, inter))
                 .collect(),

@@ -46,7 +46,7 @@ pub fn fields_mut<E, R: Record<E>>(record: &mut R) -> &mut [E] {
 /// Fields `c` and `c + 1` of the records `js` of `len` fields each in `flat`, one lane
 /// per record: `(lane k = flat[js[k] len + c], lane k = flat[js[k] len + c + 1])`. On
 /// x86-64 four 16-byte loads interleaved into two registers with AVX, which runs only on
-/// the `avx2+fma` arithmetic path ([`crate::arch`], as every lane operation).
+/// the AVX arithmetic paths ([`crate::arch`], as every lane operation).
 ///
 /// # Safety
 /// `c + 1 < len` and `(js[k] + 1) len <= flat.len()` for every `k`.
@@ -60,7 +60,7 @@ unsafe fn pair_of_four(flat: &[Real], len: usize, js: &[usize; LANES], c: usize)
         let p = flat.as_ptr();
         // SAFETY: every read is of fields c and c + 1 of a record inside `flat` (the
         // function's contract); the intrinsics need AVX, and this runs only on the
-        // `avx2+fma` path, on a CPU that has it (checked in debug builds above)
+        // AVX paths, on a CPU that has it (checked in debug builds above)
         let (lo, hi) = unsafe {
             let load = |k: usize| _mm_loadu_pd(p.add(js[k] * len + c));
             (
@@ -69,14 +69,9 @@ unsafe fn pair_of_four(flat: &[Real], len: usize, js: &[usize; LANES], c: usize)
                 _mm256_insertf128_pd::<1>(_mm256_castpd128_pd256(load(1)), load(3)),
             )
         };
-        // SAFETY: `__m256d` and `Lanes` are both four `f64` aligned to 32 bytes; AVX as
-        // above
-        unsafe {
-            (
-                std::mem::transmute::<__m256d, Lanes>(_mm256_unpacklo_pd(lo, hi)),
-                std::mem::transmute::<__m256d, Lanes>(_mm256_unpackhi_pd(lo, hi)),
-            )
-        }
+        // SAFETY: AVX, as above
+        let (a, b) = unsafe { (_mm256_unpacklo_pd(lo, hi), _mm256_unpackhi_pd(lo, hi)) };
+        (Lanes(bytemuck::must_cast(a)), Lanes(bytemuck::must_cast(b)))
     }
     #[cfg(not(target_arch = "x86_64"))]
     {
@@ -214,7 +209,7 @@ mod tests {
 
     #[test]
     fn records_are_the_lanes_of_from_fn() {
-        crate::arch::with_lanes(|| {
+        crate::arch::with_lanes(|_| {
             lanes_of_from_fn::<1, Lanes, LANES>();
             lanes_of_from_fn::<2, Lanes, LANES>();
             lanes_of_from_fn::<3, Lanes, LANES>();

@@ -226,7 +226,7 @@ impl Stored for f32 {
 
 /// The lane-wise operations of [`Lanes32`], each the correctly rounded IEEE-754 `f32`
 /// operation of every lane. On x86-64 they are the AVX instructions themselves, which run
-/// only on the `avx2+fma` arithmetic path ([`crate::arch`], as for [`Lanes`]); elsewhere a
+/// only on the AVX arithmetic paths ([`crate::arch`], as for [`Lanes`]); elsewhere a
 /// loop over the lanes.
 #[cfg(target_arch = "x86_64")]
 mod ops {
@@ -236,27 +236,23 @@ mod ops {
     #[inline(always)]
     fn v(a: Lanes32) -> __m256 {
         crate::arch::check_lanes();
-        // SAFETY: `Lanes32` is eight `f32` aligned to 32 bytes, the layout of `__m256`.
-        unsafe { std::mem::transmute::<Lanes32, __m256>(a) }
+        bytemuck::must_cast(a.0)
     }
     #[inline(always)]
     fn l(a: __m256) -> Lanes32 {
-        // SAFETY: as in `v`, the other way.
-        unsafe { std::mem::transmute::<__m256, Lanes32>(a) }
+        Lanes32(bytemuck::must_cast(a))
     }
     #[inline(always)]
     fn vd(a: Lanes) -> __m256d {
         crate::arch::check_lanes();
-        // SAFETY: `Lanes` is four `f64` aligned to 32 bytes, the layout of `__m256d`.
-        unsafe { std::mem::transmute::<Lanes, __m256d>(a) }
+        bytemuck::must_cast(a.0)
     }
     #[inline(always)]
     fn ld(a: __m256d) -> Lanes {
-        // SAFETY: as in `vd`, the other way.
-        unsafe { std::mem::transmute::<__m256d, Lanes>(a) }
+        Lanes(bytemuck::must_cast(a))
     }
     // SAFETY (every `unsafe` below): the intrinsics need AVX (and FMA for `mul_add`), and
-    // the lane operations run only on the `avx2+fma` path, on a CPU that has them (as in
+    // the lane operations run only on the AVX paths, on a CPU that has them (as in
     // `math::lane_ops`; `v` and `vd` check it in debug builds).
     macro_rules! binop {
         ($($f:ident: $intrinsic:ident),*) => {$(
@@ -484,7 +480,7 @@ mod tests {
     /// Every lane operation is the `f32` operation of each lane, bit for bit.
     #[test]
     fn lane_operations_are_the_f32_operations() {
-        crate::arch::with_lanes(|| {
+        crate::arch::with_lanes(|_| {
             let s = samples();
             let same = |a: Lanes32, f: &dyn Fn(usize) -> f32| {
                 for k in 0..LANES32 {
@@ -520,7 +516,7 @@ mod tests {
     /// added to the partial sums gives the sums of its terms one by one, lane `m % 4`.
     #[test]
     fn conversions_and_group_sums() {
-        crate::arch::with_lanes(|| {
+        crate::arch::with_lanes(|_| {
             let x = |k: usize| 0.1 * (k as Real + 1.0) - 0.37 * k as Real * k as Real;
             let a = <Lanes32 as Lane>::from_fn(x);
             for k in 0..LANES32 {

@@ -334,7 +334,7 @@ mod tests {
     /// pair if one was listed: their terms must be exactly zero, whatever the states.
     #[test]
     fn mixed_lanes_outside_the_support_add_exactly_zero() {
-        crate::arch::with_lanes(|| {
+        crate::arch::with_lanes(|_| {
             use crate::kernel::{Kernel, WendlandC2};
             let kernel = WendlandC2::<2>::new(0.013);
             let s = kernel.support();
