@@ -869,7 +869,7 @@ mod tests {
             1.0 / 3.0,
         ];
         X[(k * 7 + k / 15) % 15]
-            * if k % 5 == 0 {
+            * if k.is_multiple_of(5) {
                 1.0 + 1e-9 * k as Real
             } else {
                 1.0

@@ -129,7 +129,12 @@ pub fn flat_records_map<T: Lane, const W: usize>(
     map: impl Fn(usize, Lanes) -> Lanes,
 ) {
     let rows = flat.len() / len;
-    assert!(out.len() == len && W == T::WIDTH && W % LANES == 0 && js.iter().all(|&j| j < rows));
+    assert!(
+        out.len() == len
+            && W == T::WIDTH
+            && W.is_multiple_of(LANES)
+            && js.iter().all(|&j| j < rows)
+    );
     let quad = |h: usize| -> [usize; LANES] { std::array::from_fn(|k| js[h * LANES + k]) };
     let mut q = 0;
     while q + 1 < len {
