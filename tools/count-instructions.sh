@@ -8,8 +8,9 @@
 #   END_TIME=0.0005 tools/count-instructions.sh rdivu
 #
 # The counted binary is the ordinary release build, on its `avx2+fma` arithmetic path
-# (`rdsph::arch`; `RDSPH_SIMD=portable` counts the portable one): valgrind 3.19 cannot
-# decode AVX-512, and that path has none. Its results are bitwise those of every path.
+# (`rdsph::arch`; `RDSPH_SIMD=portable` counts the portable one), which has no AVX-512
+# instruction (valgrind 3.19 cannot decode them). Its results are bitwise those of every
+# path.
 # Each scheme takes about 90 s under valgrind at the default end time.
 set -euo pipefail
 cd "$(dirname "$0")/.."

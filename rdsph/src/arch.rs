@@ -1,10 +1,7 @@
 //! The arithmetic path: which instructions the pair loops run on, chosen at run time.
 //!
-//! Three paths, with the same bits:
+//! Two paths, with the same bits:
 //!
-//! - `avx512`, on an x86-64 CPU with AVX-512 (F, VL, BW, DQ, CD: the x86-64-v4 feature
-//!   set): the `avx2+fma` code compiled for those features too, which gives it 32 vector
-//!   registers instead of 16 (the lanes stay 256-bit);
 //! - `avx2+fma`, on an x86-64 CPU with AVX2 and FMA (the x86-64-v3 feature set; Intel
 //!   since 2013, AMD since 2015): the pair loops run their SIMD lane forms
 //!   ([`crate::math::Lanes`], four `f64` pairs per AVX instruction, and
@@ -18,7 +15,7 @@
 //! No AVX instruction executes unless the CPU reported the features
 //! (`std::is_x86_feature_detected!`): every build, whatever its `RUSTFLAGS`, runs on any
 //! CPU of its target. The lane operations are AVX intrinsics, which only the `avx2+fma`
-//! and `avx512` paths reach: the driver ([`crate::pairloop`]) hands lanes to the
+//! path reaches: the driver ([`crate::pairloop`]) hands lanes to the
 //! interactions only inside [`dispatch_lanes`]'s first closure (debug builds check every
 //! lane operation, [`check_lanes`]).
 //!
@@ -29,20 +26,24 @@
 //! comparison (`min`, `max`, the select: `a < b ? a : b`), a sign-bit operation (`neg`,
 //! `abs`) or a rounding conversion (`f64` to `f32`, to nearest), all exactly specified,
 //! and the partial sums take the same terms in the same order. [`crate::math::Scalar::mul_add`]
-//! is always the fused multiply-add, one rounding: an FMA instruction on the AVX paths,
+//! is always the fused multiply-add, one rounding: an FMA instruction on `avx2+fma`,
 //! the `fma` routine the toolchain links (hardware where the CPU has it, else a correctly
 //! rounded software routine, slow but exact) on the portable path. Rust never fuses or
 //! reorders floating-point operations by itself, and the instruction set changes no
 //! result of an exactly specified operation. Mixed precision's portable form evaluates
 //! the pair function in `f32` one pair at a time
 //! ([`crate::pairloop::Interaction::fluid32`]), lane for lane the `f32` lanes. A run, a
-//! checkpoint and a resumed run therefore have the same bits on every path
+//! checkpoint and a resumed run therefore have the same bits on either path
 //! (`docs/reliability.md`, "Arithmetic paths and bits"; tested by `tests/simd_paths.rs` of
 //! `rdsph-cli`).
 //!
-//! `RDSPH_SIMD=NAME` in the environment asks for a path by name (`portable`, `avx2+fma`,
-//! `avx512`): the fastest path the CPU has that is not faster than that one. It is read
-//! once, at the first sweep.
+//! `RDSPH_SIMD=NAME` in the environment asks for a path by name (`portable`, `avx2+fma`):
+//! the fastest path the CPU has that is not faster than that one. It is read once, at the
+//! first sweep.
+//!
+//! (An `avx512` path, the same code compiled for x86-64-v4 and its 32 vector registers,
+//! was measured on an AVX-512 host (Zen 5) and ran no faster than `avx2+fma`, within the
+//! host's noise, for 20 % more build time; it was left out.)
 
 use std::sync::atomic::{AtomicU8, Ordering};
 
@@ -65,21 +66,17 @@ pub enum Path {
     /// set (those and BMI1, BMI2, LZCNT, MOVBE, F16C, POPCNT, SSE3 to SSE4.2), which every
     /// CPU with AVX2 and FMA has.
     Avx2Fma,
-    /// x86-64 with AVX-512 F, VL, BW, DQ and CD (x86-64-v4): the lane forms compiled for
-    /// those features and the x86-64-v3 ones.
-    Avx512,
 }
 
 impl Path {
     /// Every path, the fastest first.
-    pub const ALL: [Path; 3] = [Path::Avx512, Path::Avx2Fma, Path::Portable];
+    pub const ALL: [Path; 2] = [Path::Avx2Fma, Path::Portable];
 
     /// The name `summary.json`, `bench.json`, checkpoints and messages give it.
     pub fn name(self) -> &'static str {
         match self {
             Path::Portable => "portable",
             Path::Avx2Fma => "avx2+fma",
-            Path::Avx512 => "avx512",
         }
     }
 
@@ -114,18 +111,8 @@ impl Path {
                     && has!("sse4.1")
                     && has!("sse4.2")
             }
-            #[cfg(target_arch = "x86_64")]
-            Path::Avx512 => {
-                use std::is_x86_feature_detected as has;
-                Path::Avx2Fma.available()
-                    && has!("avx512f")
-                    && has!("avx512vl")
-                    && has!("avx512bw")
-                    && has!("avx512dq")
-                    && has!("avx512cd")
-            }
             #[cfg(not(target_arch = "x86_64"))]
-            Path::Avx2Fma | Path::Avx512 => false,
+            Path::Avx2Fma => false,
         }
     }
 }
@@ -165,7 +152,7 @@ fn choose() -> Path {
     Path::ALL[k]
 }
 
-/// Runs `f` on the [`active`] path: compiled for its features where it is an AVX one.
+/// Runs `f` on the [`active`] path: compiled for its features where it is `avx2+fma`.
 /// For code that is the same on every path (no lanes), which gains from the encoding
 /// alone: `mul_add` an instruction rather than a call. `f` should be an
 /// `#[inline(always)]` closure whose hot calls are inlined too: only code inlined into
@@ -173,27 +160,24 @@ fn choose() -> Path {
 #[inline(always)]
 pub fn dispatch<R>(f: impl FnOnce() -> R) -> R {
     match active() {
-        // SAFETY (both): the function needs the features `Path::available` tests, and
-        // `active` is that path only where the CPU has them (`choose`)
-        #[cfg(target_arch = "x86_64")]
-        Path::Avx512 => unsafe { avx512(f) },
+        // SAFETY: `avx2_fma` needs the features `Path::available` tests, and `active` is
+        // `Avx2Fma` only where the CPU has them (`choose`)
         #[cfg(target_arch = "x86_64")]
         Path::Avx2Fma => unsafe { avx2_fma(f) },
         _ => f(),
     }
 }
 
-/// Proof that the lane forms may run here: on x86-64, an AVX path the CPU has (made only
-/// by [`dispatch_lanes`], which hands it to the code it runs on such a path); elsewhere
-/// anywhere.
+/// Proof that the lane forms may run here: on x86-64, the `avx2+fma` path on a CPU that
+/// has it (made only by [`dispatch_lanes`] and [`with_lanes`], which hand it to the code
+/// they run on that path); elsewhere anywhere.
 #[derive(Clone, Copy, Debug)]
 pub struct LaneForms {
     path: Path,
 }
 
 impl LaneForms {
-    /// The path: [`Path::Avx512`] or [`Path::Avx2Fma`] on x86-64, [`Path::Portable`]
-    /// elsewhere.
+    /// The path: [`Path::Avx2Fma`] on x86-64, [`Path::Portable`] elsewhere.
     #[inline(always)]
     pub fn path(self) -> Path {
         self.path
@@ -201,7 +185,7 @@ impl LaneForms {
 }
 
 /// Runs `lanes(arg, proof)` (code that may use the lane types' operations) on the
-/// [`active`] path, compiled for its features, where that path is an AVX one; else
+/// [`active`] path, compiled for its features, where that path is `avx2+fma`; else
 /// `one_pair(arg)` (code without them, the same bits). On targets other than x86-64, where
 /// the lane operations are plain loops, always `lanes`. (`arg`: what both would borrow
 /// mutably.)
@@ -215,13 +199,7 @@ pub fn dispatch_lanes<A, R>(
     {
         let path = active();
         match path {
-            // SAFETY (both): as in `dispatch`
-            Path::Avx512 => unsafe {
-                avx512(
-                    #[inline(always)]
-                    move || lanes(arg, LaneForms { path }),
-                )
-            },
+            // SAFETY: as in `dispatch`
             Path::Avx2Fma => unsafe {
                 avx2_fma(
                     #[inline(always)]
@@ -251,10 +229,8 @@ pub fn on<R>(path: Path, f: impl FnOnce() -> R) -> Option<R> {
         return None;
     }
     match path {
-        // SAFETY (both): the function needs the features `Path::available` tests, and the
-        // CPU has them (the test above)
-        #[cfg(target_arch = "x86_64")]
-        Path::Avx512 => Some(unsafe { avx512(f) }),
+        // SAFETY: `avx2_fma` needs the features `Path::available` tests, and the CPU has
+        // them (the test above)
         #[cfg(target_arch = "x86_64")]
         Path::Avx2Fma => Some(unsafe { avx2_fma(f) }),
         _ => Some(f()),
@@ -276,23 +252,14 @@ pub fn with_lanes<R>(f: impl FnOnce(LaneForms) -> R) -> Option<R> {
     }
 }
 
-/// A function compiled for the features of an AVX path (x86-64 only): `simd_fn! { v3,
-/// fn f(..) {..} }` for [`Path::Avx2Fma`], `v4` for [`Path::Avx512`]. Calling it is
-/// sound only on that path (or a faster one).
+/// A function compiled for the features of [`Path::Avx2Fma`] (x86-64 only): `simd_fn! {
+/// v3, fn f(..) {..} }`. Calling it is sound only on that path.
 macro_rules! simd_fn {
     (v3, $(#[$m:meta])* $v:vis fn $($rest:tt)*) => {
         $(#[$m])*
         #[cfg(target_arch = "x86_64")]
         #[target_feature(
             enable = "avx,avx2,fma,bmi1,bmi2,lzcnt,movbe,f16c,popcnt,sse3,ssse3,sse4.1,sse4.2"
-        )]
-        $v fn $($rest)*
-    };
-    (v4, $(#[$m:meta])* $v:vis fn $($rest:tt)*) => {
-        $(#[$m])*
-        #[cfg(target_arch = "x86_64")]
-        #[target_feature(
-            enable = "avx,avx2,fma,bmi1,bmi2,lzcnt,movbe,f16c,popcnt,sse3,ssse3,sse4.1,sse4.2,avx512f,avx512vl,avx512bw,avx512dq,avx512cd"
         )]
         $v fn $($rest)*
     };
@@ -309,22 +276,13 @@ simd_fn! { v3,
     }
 }
 
-simd_fn! { v4,
-    /// `f()` compiled for [`Path::Avx512`].
-    fn avx512<R>(f: impl FnOnce() -> R) -> R {
-        #[cfg(debug_assertions)]
-        let _inside = Inside::enter();
-        f()
-    }
-}
-
 #[cfg(all(target_arch = "x86_64", debug_assertions))]
 thread_local! {
-    /// How deep this thread is in the AVX paths' functions (debug builds).
+    /// How deep this thread is in `avx2_fma` (debug builds).
     static DEPTH: std::cell::Cell<u32> = const { std::cell::Cell::new(0) };
 }
 
-/// Marks this thread as on an AVX path while it lives (debug builds).
+/// Marks this thread as on the `avx2+fma` path while it lives (debug builds).
 #[cfg(all(target_arch = "x86_64", debug_assertions))]
 struct Inside;
 
@@ -344,14 +302,14 @@ impl Drop for Inside {
 }
 
 /// Debug builds: panics where a lane operation (an AVX intrinsic on x86-64) runs outside
-/// an AVX path, where a CPU without AVX would stop with "illegal instruction". Release
-/// builds: nothing.
+/// the `avx2+fma` path, where a CPU without AVX would stop with "illegal instruction".
+/// Release builds: nothing.
 #[inline(always)]
 pub(crate) fn check_lanes() {
     #[cfg(all(target_arch = "x86_64", debug_assertions))]
     assert!(
         DEPTH.with(|d| d.get()) > 0,
-        "a lane operation outside the AVX paths (arch::dispatch_lanes, arch::with_lanes)"
+        "a lane operation outside the avx2+fma path (arch::dispatch_lanes, arch::with_lanes)"
     );
 }
 
@@ -369,7 +327,6 @@ mod tests {
         assert_eq!(Path::from_name("avx1024"), None);
         assert!(active().available());
         assert!(Path::Portable.available());
-        assert!(!Path::Avx512.available() || Path::Avx2Fma.available());
         assert_eq!(dispatch(|| 1 + 1), 2);
         assert_eq!(
             dispatch_lanes(1, |a, on| (a, on.path()), |a| (a + 1, Path::Portable)),

@@ -246,7 +246,7 @@ pub trait Scalar:
     /// rare branch of a pair function).
     fn set(&mut self, k: usize, v: Real);
     /// `self * a + b` with one rounding: the fused multiply-add, for `Real` and the lanes
-    /// alike, on every arithmetic path ([`crate::arch`]: an FMA instruction on the AVX ones,
+    /// alike, on every arithmetic path ([`crate::arch`]: an FMA instruction on `avx2+fma`,
     /// the platform's `fma` on the portable path), so that the one-pair and the lane forms
     /// of a pair function, and the paths, stay bitwise equal. Used where it keeps a pair
     /// function's symmetry exact: in dot products (`(-a) . b = -(a . b)` bitwise) and in
@@ -332,8 +332,8 @@ impl Lanes {
 /// The lane-wise operations of [`Lanes`], with exactly the results of the `Real` ones of
 /// [`Scalar`] (IEEE-754 operations are correctly rounded, and `min`, `max` and the select
 /// are defined by the same comparison). On x86-64 they are the AVX instructions
-/// themselves, one instruction on a 256-bit register each, and run only on the AVX
-/// arithmetic paths ([`crate::arch`]); elsewhere a loop over the four lanes.
+/// themselves, one instruction on a 256-bit register each, and run only on the
+/// `avx2+fma` arithmetic path ([`crate::arch`]); elsewhere a loop over the four lanes.
 #[cfg(target_arch = "x86_64")]
 mod lane_ops {
     use super::Lanes;
@@ -349,7 +349,7 @@ mod lane_ops {
         Lanes(bytemuck::must_cast(a))
     }
     // SAFETY (every `unsafe` below): the intrinsics need AVX (and FMA for `mul_add`), and
-    // the lane operations run only on the AVX paths, on a CPU that has them: the
+    // the lane operations run only on the `avx2+fma` path, on a CPU that has them: the
     // driver hands lanes to the pair functions only inside `arch::dispatch_lanes`' lane
     // closure, and tests run them through `arch::with_lanes` (`v` checks it in debug
     // builds, `arch::check_lanes`).

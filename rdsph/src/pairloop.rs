@@ -24,9 +24,9 @@
 //! mixed sweep is tested against.
 //!
 //! Arithmetic path ([`crate::arch`]): each rayon task runs its particles through
-//! [`crate::arch::dispatch_lanes`]. On a CPU with AVX2 and FMA (or AVX-512) each
-//! particle's sweep with its lane forms (the driver, the interaction, the pair function,
-//! all inlined) is a function compiled for those features (`one_v3`, `one_v4`); elsewhere
+//! [`crate::arch::dispatch_lanes`]. On a CPU with AVX2 and FMA each particle's sweep with
+//! its lane forms (the driver, the interaction, the pair function, all inlined) is a
+//! function compiled for those features (`Neighbourhood::one_v3`); elsewhere
 //! the same sweep with the one-pair forms ([`Interaction::fluid`], or
 //! [`Interaction::fluid32`] for mixed precision) is compiled for the baseline: the same
 //! bits, as the lane forms' contract says. What the sweep calls out of line is compiled
@@ -425,8 +425,8 @@ impl<const D: usize, K: Kernel<D>> Neighbourhood<'_, D, K> {
         Pair::from_separation(&self.kernel, xij)
     }
 
-    /// The lane forms of [`Neighbourhood::one_in`] on the path `on` proves (an AVX path
-    /// the CPU has, [`crate::arch::dispatch_lanes`]), compiled for its features in a
+    /// The lane forms of [`Neighbourhood::one_in`] on the path `on` proves (`avx2+fma` on
+    /// a CPU that has it, [`crate::arch::dispatch_lanes`]), compiled for its features in a
     /// function of its own (its reference arguments tell the compiler that nothing in the
     /// loop writes to them), which the compiler may inline.
     #[inline(always)]
@@ -438,14 +438,10 @@ impl<const D: usize, K: Kernel<D>> Neighbourhood<'_, D, K> {
     ) -> I::Out {
         #[cfg(target_arch = "x86_64")]
         {
-            // SAFETY: `on` is made only on an AVX path the CPU has, and `one_v4` and
-            // `one_v3` need that path's features
-            unsafe {
-                match on.path() {
-                    arch::Path::Avx512 => self.one_v4::<I, MIXED>(i, inter),
-                    _ => self.one_v3::<I, MIXED>(i, inter),
-                }
-            }
+            // SAFETY: `on` is made only on the `avx2+fma` path on a CPU that has it, and
+            // `one_v3` needs that path's features
+            let _ = on;
+            unsafe { self.one_v3::<I, MIXED>(i, inter) }
         }
         #[cfg(not(target_arch = "x86_64"))]
         {
@@ -461,16 +457,9 @@ impl<const D: usize, K: Kernel<D>> Neighbourhood<'_, D, K> {
         }
     }
 
-    arch::simd_fn! { v4,
-        /// [`Neighbourhood::one_lanes`] on [`arch::Path::Avx512`].
-        fn one_v4<I: Interaction<D>, const MIXED: bool>(&self, i: usize, inter: &I) -> I::Out {
-            self.one_in::<I, MIXED, true>(i, inter)
-        }
-    }
-
     /// [`Neighbourhood::one`] with the lane width fixed at compile time (`MIXED`: the
     /// `f32` lanes), so that a sweep's loop holds one lane form only, and the forms fixed
-    /// (`LANE_FORMS`: the lane forms, on the AVX paths only; else the one-pair forms).
+    /// (`LANE_FORMS`: the lane forms, on the `avx2+fma` path only; else the one-pair forms).
     #[inline(always)]
     fn one_in<I: Interaction<D>, const MIXED: bool, const LANE_FORMS: bool>(
         &self,

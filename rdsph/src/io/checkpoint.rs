@@ -668,13 +668,13 @@ mod tests {
             assert_eq!((m2, s2.fluid.x), (m.clone(), s.fluid.x.clone()));
         }
         let other = Arithmetic {
-            simd: "avx512".into(),
+            simd: "unfused".into(),
             bits: "ieee754".into(),
         };
         let e = decode::<2>(&with(&other)).unwrap_err();
         let now = arch::active().name();
         assert!(
-            e.contains("`avx512`") && e.contains(&format!("`{now}`")) && e.contains("bit for bit"),
+            e.contains("`unfused`") && e.contains(&format!("`{now}`")) && e.contains("bit for bit"),
             "{e}"
         );
         // version 4 without the record is malformed

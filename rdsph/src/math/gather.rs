@@ -46,7 +46,7 @@ pub fn fields_mut<E, R: Record<E>>(record: &mut R) -> &mut [E] {
 /// Fields `c` and `c + 1` of the records `js` of `len` fields each in `flat`, one lane
 /// per record: `(lane k = flat[js[k] len + c], lane k = flat[js[k] len + c + 1])`. On
 /// x86-64 four 16-byte loads interleaved into two registers with AVX, which runs only on
-/// the AVX arithmetic paths ([`crate::arch`], as every lane operation).
+/// the `avx2+fma` arithmetic path ([`crate::arch`], as every lane operation).
 ///
 /// # Safety
 /// `c + 1 < len` and `(js[k] + 1) len <= flat.len()` for every `k`.
@@ -60,7 +60,7 @@ unsafe fn pair_of_four(flat: &[Real], len: usize, js: &[usize; LANES], c: usize)
         let p = flat.as_ptr();
         // SAFETY: every read is of fields c and c + 1 of a record inside `flat` (the
         // function's contract); the intrinsics need AVX, and this runs only on the
-        // AVX paths, on a CPU that has it (checked in debug builds above)
+        // `avx2+fma` path, on a CPU that has it (checked in debug builds above)
         let (lo, hi) = unsafe {
             let load = |k: usize| _mm_loadu_pd(p.add(js[k] * len + c));
             (

@@ -226,7 +226,7 @@ impl Stored for f32 {
 
 /// The lane-wise operations of [`Lanes32`], each the correctly rounded IEEE-754 `f32`
 /// operation of every lane. On x86-64 they are the AVX instructions themselves, which run
-/// only on the AVX arithmetic paths ([`crate::arch`], as for [`Lanes`]); elsewhere a
+/// only on the `avx2+fma` arithmetic path ([`crate::arch`], as for [`Lanes`]); elsewhere a
 /// loop over the lanes.
 #[cfg(target_arch = "x86_64")]
 mod ops {
@@ -252,7 +252,7 @@ mod ops {
         Lanes(bytemuck::must_cast(a))
     }
     // SAFETY (every `unsafe` below): the intrinsics need AVX (and FMA for `mul_add`), and
-    // the lane operations run only on the AVX paths, on a CPU that has them (as in
+    // the lane operations run only on the `avx2+fma` path, on a CPU that has them (as in
     // `math::lane_ops`; `v` and `vd` check it in debug builds).
     macro_rules! binop {
         ($($f:ident: $intrinsic:ident),*) => {$(
