@@ -15,9 +15,9 @@
 //! No AVX instruction executes unless the CPU reported the features
 //! (`std::is_x86_feature_detected!`): every build, whatever its `RUSTFLAGS`, runs on any
 //! CPU of its target. The lane operations are AVX intrinsics, which only the `avx2+fma`
-//! path reaches: the driver ([`crate::pairloop`]) hands lanes to the interactions only
-//! inside [`dispatch_lanes`]'s first closure (debug builds check every lane operation,
-//! [`check_lanes`]).
+//! path reaches: the driver ([`crate::pairloop`]) hands lanes to the
+//! interactions only inside [`dispatch_lanes`]'s first closure (debug builds check every
+//! lane operation, [`check_lanes`]).
 //!
 //! Why the bits are the same: the lane forms give, lane by lane, bitwise what the one-pair
 //! forms give (the contract of [`crate::pairloop::Interaction::fluid_lanes`], tested for
@@ -26,19 +26,28 @@
 //! comparison (`min`, `max`, the select: `a < b ? a : b`), a sign-bit operation (`neg`,
 //! `abs`) or a rounding conversion (`f64` to `f32`, to nearest), all exactly specified,
 //! and the partial sums take the same terms in the same order. [`crate::math::Scalar::mul_add`]
-//! is always the fused multiply-add, one rounding: an FMA instruction on the `avx2+fma`
-//! path, the `fma` routine the toolchain links (hardware where the CPU has it, else a
-//! correctly rounded software routine, slow but exact) on the portable path. Rust never
-//! fuses or reorders floating-point operations by itself. Mixed precision's portable form
-//! evaluates the pair function in `f32` one pair at a time
+//! is always the fused multiply-add, one rounding: an FMA instruction on `avx2+fma`,
+//! the `fma` routine the toolchain links (hardware where the CPU has it, else a correctly
+//! rounded software routine, slow but exact) on the portable path. Rust never fuses or
+//! reorders floating-point operations by itself, and the instruction set changes no
+//! result of an exactly specified operation. Mixed precision's portable form evaluates
+//! the pair function in `f32` one pair at a time
 //! ([`crate::pairloop::Interaction::fluid32`]), lane for lane the `f32` lanes. A run, a
 //! checkpoint and a resumed run therefore have the same bits on either path
 //! (`docs/reliability.md`, "Arithmetic paths and bits"; tested by `tests/simd_paths.rs` of
 //! `rdsph-cli`).
+//!
+//! `RDSPH_SIMD=NAME` in the environment asks for a path by name (`portable`, `avx2+fma`):
+//! the fastest path the CPU has that is not faster than that one. It is read once, at the
+//! first sweep.
+//!
+//! (An `avx512` path, the same code compiled for x86-64-v4 and its 32 vector registers,
+//! was measured on an AVX-512 host (Zen 5) and ran no faster than `avx2+fma`, within the
+//! host's noise, for 20 % more build time; it was left out.)
 
 use std::sync::atomic::{AtomicU8, Ordering};
 
-/// The environment variable that can force the portable path: `RDSPH_SIMD=portable`.
+/// The environment variable that chooses a path by name, e.g. `RDSPH_SIMD=portable`.
 pub const ENV: &str = "RDSPH_SIMD";
 
 /// What every path's results are, bit for bit, as a checkpoint records it
@@ -117,8 +126,9 @@ impl std::fmt::Display for Path {
 /// The chosen path: 0 before the first [`active`], else 1 + its index in [`Path::ALL`].
 static ACTIVE: AtomicU8 = AtomicU8::new(0);
 
-/// The path this process runs on: the fastest the CPU has, unless `RDSPH_SIMD=portable`.
-/// Chosen at the first call and fixed from then on.
+/// The path this process runs on: the fastest the CPU has, or, with `RDSPH_SIMD=NAME`,
+/// the fastest it has that is not faster than that one. Chosen at the first call and
+/// fixed from then on.
 #[inline]
 pub fn active() -> Path {
     match ACTIVE.load(Ordering::Relaxed) {
@@ -129,69 +139,85 @@ pub fn active() -> Path {
 
 #[cold]
 fn choose() -> Path {
-    let forced = std::env::var(ENV).is_ok_and(|v| v.trim() == Path::Portable.name());
-    let path = if forced {
-        Path::Portable
-    } else {
-        Path::ALL
-            .into_iter()
-            .find(|p| p.available())
-            .unwrap_or(Path::Portable)
-    };
-    let k = Path::ALL.iter().position(|&p| p == path).expect("a path") as u8 + 1;
+    let asked = std::env::var(ENV)
+        .ok()
+        .and_then(|v| Path::from_name(v.trim()))
+        .unwrap_or(Path::ALL[0]);
+    let from = Path::ALL.iter().position(|&p| p == asked).expect("a path");
+    let k = (from..Path::ALL.len())
+        .find(|&k| Path::ALL[k].available())
+        .expect("the portable path runs anywhere");
     // two threads choosing at once choose the same
-    ACTIVE.store(k, Ordering::Relaxed);
-    path
+    ACTIVE.store(k as u8 + 1, Ordering::Relaxed);
+    Path::ALL[k]
 }
 
 /// Runs `f` on the [`active`] path: compiled for its features where it is `avx2+fma`.
-/// For code that is the same on both paths (no lanes), which gains from the encoding
+/// For code that is the same on every path (no lanes), which gains from the encoding
 /// alone: `mul_add` an instruction rather than a call. `f` should be an
 /// `#[inline(always)]` closure whose hot calls are inlined too: only code inlined into
 /// the path's function is compiled for its features.
 #[inline(always)]
 pub fn dispatch<R>(f: impl FnOnce() -> R) -> R {
     match active() {
+        // SAFETY: `avx2_fma` needs the features `Path::available` tests, and `active` is
+        // `Avx2Fma` only where the CPU has them (`choose`)
         #[cfg(target_arch = "x86_64")]
-        Path::Avx2Fma => {
-            // SAFETY: `avx2_fma` needs the features `Path::available` tests; `active` is
-            // `Avx2Fma` only where the CPU has them (`choose`)
-            unsafe { avx2_fma(f) }
-        }
+        Path::Avx2Fma => unsafe { avx2_fma(f) },
         _ => f(),
     }
 }
 
-/// Runs `lanes(arg)` (code that may use the lane types' operations) on the `avx2+fma`
-/// path, compiled for its features, where that path is [`active`]; else `one_pair(arg)`
-/// (code without them, the same bits). On targets other than x86-64, where the lane
-/// operations are plain loops, always `lanes(arg)`. (`arg`: what both would borrow
+/// Proof that the lane forms may run here: on x86-64, the `avx2+fma` path on a CPU that
+/// has it (made only by [`dispatch_lanes`] and [`with_lanes`], which hand it to the code
+/// they run on that path); elsewhere anywhere.
+#[derive(Clone, Copy, Debug)]
+pub struct LaneForms {
+    path: Path,
+}
+
+impl LaneForms {
+    /// The path: [`Path::Avx2Fma`] on x86-64, [`Path::Portable`] elsewhere.
+    #[inline(always)]
+    pub fn path(self) -> Path {
+        self.path
+    }
+}
+
+/// Runs `lanes(arg, proof)` (code that may use the lane types' operations) on the
+/// [`active`] path, compiled for its features, where that path is `avx2+fma`; else
+/// `one_pair(arg)` (code without them, the same bits). On targets other than x86-64, where
+/// the lane operations are plain loops, always `lanes`. (`arg`: what both would borrow
 /// mutably.)
 #[inline(always)]
 pub fn dispatch_lanes<A, R>(
     arg: A,
-    lanes: impl FnOnce(A) -> R,
+    lanes: impl FnOnce(A, LaneForms) -> R,
     one_pair: impl FnOnce(A) -> R,
 ) -> R {
     #[cfg(target_arch = "x86_64")]
     {
-        match active() {
-            Path::Avx2Fma => {
-                // SAFETY: as in `dispatch`
-                unsafe {
-                    avx2_fma(
-                        #[inline(always)]
-                        move || lanes(arg),
-                    )
-                }
-            }
+        let path = active();
+        match path {
+            // SAFETY: as in `dispatch`
+            Path::Avx2Fma => unsafe {
+                avx2_fma(
+                    #[inline(always)]
+                    move || lanes(arg, LaneForms { path }),
+                )
+            },
             Path::Portable => one_pair(arg),
         }
     }
     #[cfg(not(target_arch = "x86_64"))]
     {
         let _ = one_pair;
-        lanes(arg)
+        lanes(
+            arg,
+            LaneForms {
+                path: Path::Portable,
+            },
+        )
     }
 }
 
@@ -199,17 +225,15 @@ pub fn dispatch_lanes<A, R>(
 /// lane operations, or compare the paths, in one process).
 #[inline(always)]
 pub fn on<R>(path: Path, f: impl FnOnce() -> R) -> Option<R> {
+    if !path.available() {
+        return None;
+    }
     match path {
-        Path::Portable => Some(f()),
-        Path::Avx2Fma => {
-            #[cfg(target_arch = "x86_64")]
-            if path.available() {
-                // SAFETY: `avx2_fma` needs the features `Path::available` tests, and the
-                // CPU has them (the test above)
-                return Some(unsafe { avx2_fma(f) });
-            }
-            None
-        }
+        // SAFETY: `avx2_fma` needs the features `Path::available` tests, and the CPU has
+        // them (the test above)
+        #[cfg(target_arch = "x86_64")]
+        Path::Avx2Fma => Some(unsafe { avx2_fma(f) }),
+        _ => Some(f()),
     }
 }
 
@@ -217,18 +241,21 @@ pub fn on<R>(path: Path, f: impl FnOnce() -> R) -> Option<R> {
 /// `avx2+fma` path where the CPU has it, on any other target as it is; `None` on an
 /// x86-64 CPU without AVX2 and FMA (for tests).
 #[inline(always)]
-pub fn with_lanes<R>(f: impl FnOnce() -> R) -> Option<R> {
+pub fn with_lanes<R>(f: impl FnOnce(LaneForms) -> R) -> Option<R> {
     if cfg!(target_arch = "x86_64") {
-        on(Path::Avx2Fma, f)
+        let path = Path::Avx2Fma;
+        on(path, || f(LaneForms { path }))
     } else {
-        Some(f())
+        Some(f(LaneForms {
+            path: Path::Portable,
+        }))
     }
 }
 
-/// A function compiled for the features of [`Path::Avx2Fma`] (x86-64 only): `v3_fn! {
-/// fn f(..) {..} }`. Calling it is sound only on that path.
-macro_rules! v3_fn {
-    ($(#[$m:meta])* $v:vis fn $($rest:tt)*) => {
+/// A function compiled for the features of [`Path::Avx2Fma`] (x86-64 only): `simd_fn! {
+/// v3, fn f(..) {..} }`. Calling it is sound only on that path.
+macro_rules! simd_fn {
+    (v3, $(#[$m:meta])* $v:vis fn $($rest:tt)*) => {
         $(#[$m])*
         #[cfg(target_arch = "x86_64")]
         #[target_feature(
@@ -237,18 +264,16 @@ macro_rules! v3_fn {
         $v fn $($rest)*
     };
 }
-pub(crate) use v3_fn;
+pub(crate) use simd_fn;
 
-/// `f()` compiled for x86-64-v3 ([`Path::Avx2Fma`]): the code of `f` inlined here uses
-/// its features.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(
-    enable = "avx,avx2,fma,bmi1,bmi2,lzcnt,movbe,f16c,popcnt,sse3,ssse3,sse4.1,sse4.2"
-)]
-fn avx2_fma<R>(f: impl FnOnce() -> R) -> R {
-    #[cfg(debug_assertions)]
-    let _inside = Inside::enter();
-    f()
+simd_fn! { v3,
+    /// `f()` compiled for [`Path::Avx2Fma`]: the code of `f` inlined here uses its
+    /// features.
+    fn avx2_fma<R>(f: impl FnOnce() -> R) -> R {
+        #[cfg(debug_assertions)]
+        let _inside = Inside::enter();
+        f()
+    }
 }
 
 #[cfg(all(target_arch = "x86_64", debug_assertions))]
@@ -257,7 +282,7 @@ thread_local! {
     static DEPTH: std::cell::Cell<u32> = const { std::cell::Cell::new(0) };
 }
 
-/// Marks this thread as inside `avx2_fma` while it lives (debug builds).
+/// Marks this thread as on the `avx2+fma` path while it lives (debug builds).
 #[cfg(all(target_arch = "x86_64", debug_assertions))]
 struct Inside;
 
@@ -297,16 +322,19 @@ mod tests {
         for p in Path::ALL {
             assert_eq!(Path::from_name(p.name()), Some(p));
             assert_eq!(p.bits(), BITS);
+            assert_eq!(on(p, || 3).is_some(), p.available());
         }
-        assert_eq!(Path::from_name("avx512"), None);
+        assert_eq!(Path::from_name("avx1024"), None);
         assert!(active().available());
         assert!(Path::Portable.available());
         assert_eq!(dispatch(|| 1 + 1), 2);
         assert_eq!(
-            dispatch_lanes(1, |a| a, |a| a + 1),
-            if active() == Path::Portable { 2 } else { 1 }
+            dispatch_lanes(1, |a, on| (a, on.path()), |a| (a + 1, Path::Portable)),
+            if active() == Path::Portable {
+                (2, Path::Portable)
+            } else {
+                (1, active())
+            }
         );
-        assert_eq!(on(Path::Portable, || 3), Some(3));
-        assert_eq!(on(Path::Avx2Fma, || 4).is_some(), Path::Avx2Fma.available());
     }
 }

@@ -69,14 +69,9 @@ unsafe fn pair_of_four(flat: &[Real], len: usize, js: &[usize; LANES], c: usize)
                 _mm256_insertf128_pd::<1>(_mm256_castpd128_pd256(load(1)), load(3)),
             )
         };
-        // SAFETY: `__m256d` and `Lanes` are both four `f64` aligned to 32 bytes; AVX as
-        // above
-        unsafe {
-            (
-                std::mem::transmute::<__m256d, Lanes>(_mm256_unpacklo_pd(lo, hi)),
-                std::mem::transmute::<__m256d, Lanes>(_mm256_unpackhi_pd(lo, hi)),
-            )
-        }
+        // SAFETY: AVX, as above
+        let (a, b) = unsafe { (_mm256_unpacklo_pd(lo, hi), _mm256_unpackhi_pd(lo, hi)) };
+        (Lanes(bytemuck::must_cast(a)), Lanes(bytemuck::must_cast(b)))
     }
     #[cfg(not(target_arch = "x86_64"))]
     {
@@ -219,7 +214,7 @@ mod tests {
 
     #[test]
     fn records_are_the_lanes_of_from_fn() {
-        crate::arch::with_lanes(|| {
+        crate::arch::with_lanes(|_| {
             lanes_of_from_fn::<1, Lanes, LANES>();
             lanes_of_from_fn::<2, Lanes, LANES>();
             lanes_of_from_fn::<3, Lanes, LANES>();
