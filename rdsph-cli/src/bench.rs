@@ -594,7 +594,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         comparisons: Vec::new(),
         host: Vec::new(),
     };
-    eprintln!("bench: arithmetic path {} (rdsph::arch)", report.simd);
+    println!("arithmetic path: {}", report.simd);
     print_header();
     for round in 0..args.repeat {
         if args.repeat > 1 {
