@@ -17,6 +17,9 @@ pub const PATCH_CASE: &str = include_str!("../../cases/patch.toml");
 /// The built-in free-falling wedge case (Zhao, Faltinsen & Aarsnes 1996 drop test).
 pub const WEDGE_CASE: &str = include_str!("../../cases/wedge.toml");
 
+/// The built-in Taylor-Green vortex (2-D, periodic, Re = 100).
+pub const TAYLOR_GREEN_CASE: &str = include_str!("../../cases/taylor_green.toml");
+
 /// The schemes compared in every figure, R-div(u) first.
 pub const SCHEMES: [&str; 2] = ["rdivu", "classical"];
 
@@ -260,6 +263,102 @@ pub fn patch(out: &Path, set: &[String], threads: Option<usize>, overwrite: bool
             "{scheme}: peak p/(rho0 U^2) in t < 0.05 s = {peak:.3}; mean over [0.5, 1.0] s = {mean:.4}; RMS oscillation about it = {rms_osc:.4}; RMS div(u) over the interior at t = 0.75 s = {l2:.4} 1/s"
         );
     }
+    std::fs::write(out.join("summary.txt"), &s)?;
+    print!("{s}");
+    println!("figures in {}", out.display());
+    Ok(())
+}
+
+/// Least-squares slope of `y` against `x`.
+fn slope(points: &[(f64, f64)]) -> f64 {
+    let n = points.len() as f64;
+    let (mx, my) = points
+        .iter()
+        .fold((0.0, 0.0), |s, p| (s.0 + p.0 / n, s.1 + p.1 / n));
+    let (sxy, sxx) = points.iter().fold((0.0, 0.0), |s, p| {
+        (s.0 + (p.0 - mx) * (p.1 - my), s.1 + (p.0 - mx).powi(2))
+    });
+    sxy / sxx
+}
+
+/// `rdsph figures taylor_green`: the kinetic energy of the Taylor-Green vortex against the
+/// exact decay `exp(-16 pi^2 nu t)`, R-div(u) and classical SPH, and each scheme's
+/// effective viscosity (the fitted decay rate over `[0.1 s, end]`, over `16 pi^2`).
+pub fn taylor_green(
+    out: &Path,
+    set: &[String],
+    threads: Option<usize>,
+    overwrite: bool,
+) -> Result<()> {
+    const FILE: &str = "cases/taylor_green.toml";
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let case = rdsph::case::parse(TAYLOR_GREEN_CASE, FILE, "taylor_green", set)?;
+    let nu = case.viscosity / case.rho0;
+    let res = case.reference_length.unwrap_or(1.0) / case.dx();
+    let length = case.domain.max[0] - case.domain.min[0];
+    let k2 = (2.0 * std::f64::consts::PI / length).powi(2);
+    let dirs = run_schemes(
+        TAYLOR_GREEN_CASE,
+        FILE,
+        "taylor_green",
+        out,
+        set,
+        threads,
+        overwrite,
+    )?;
+    let mut series = Vec::new();
+    let mut csv = String::from("scheme,time,kinetic_energy_over_initial\n");
+    let mut s = format!("Taylor-Green vortex, L/dx = {res:.0}, nu = {nu} m^2/s\n");
+    for (dir, scheme) in dirs.iter().zip(SCHEMES) {
+        let path = dir.join("run.csv");
+        let (header, rows) = read_table(&path, "the run's diagnostics")?;
+        let (tc, ec) = (
+            column(&header, "time", &path)?,
+            column(&header, "kinetic_energy", &path)?,
+        );
+        let e0 = rows.first().map(|r| r[ec]).unwrap_or(f64::NAN);
+        let pts: Vec<(f64, f64)> = rows.iter().map(|r| (r[tc], r[ec] / e0)).collect();
+        for (a, b) in &pts {
+            let _ = writeln!(csv, "{scheme},{a},{b}");
+        }
+        let logs: Vec<(f64, f64)> = pts
+            .iter()
+            .filter(|p| p.0 >= 0.1 && p.1 > 0.0)
+            .map(|p| (p.0, p.1.ln()))
+            .collect();
+        let nu_eff = -slope(&logs) / (2.0 * k2);
+        let _ = writeln!(
+            s,
+            "{scheme}: effective viscosity {nu_eff:.5} m^2/s = {:.3} nu (fit of ln E over t >= 0.1 s)",
+            nu_eff / nu
+        );
+        series.push(Series {
+            name: scheme.to_string(),
+            points: pts,
+        });
+    }
+    let end = series
+        .iter()
+        .flat_map(|s| s.points.last().map(|p| p.0))
+        .fold(0.0, f64::max);
+    series.push(Series {
+        name: "exact".to_string(),
+        points: (0..=100)
+            .map(|k| {
+                let t = end * k as f64 / 100.0;
+                (t, (-2.0 * k2 * nu * t).exp())
+            })
+            .collect(),
+    });
+    std::fs::write(out.join("kinetic_energy.csv"), csv)?;
+    plot::line_figure(
+        &out.join("kinetic_energy.png"),
+        &series,
+        &[],
+        "t (s)",
+        "E / E(0)",
+        &format!("Taylor-Green vortex, Re = 100, L/dx = {res:.0}: kinetic energy"),
+    )?;
     std::fs::write(out.join("summary.txt"), &s)?;
     print!("{s}");
     println!("figures in {}", out.display());

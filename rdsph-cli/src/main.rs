@@ -61,8 +61,9 @@ See docs/performance.md."
 
 #[derive(Args)]
 struct FiguresArgs {
-    /// Which figure set: `patch` (paper figures 1-3) or `wedge` (the free-falling wedge:
-    /// figures 4-5, force, velocity and pressure coefficient on the wedge).
+    /// Which figure set: `patch` (paper figures 1-3), `wedge` (the free-falling wedge:
+    /// figures 4-5, force, velocity and pressure coefficient on the wedge) or
+    /// `taylor_green` (the Taylor-Green vortex's kinetic energy and effective viscosity).
     which: String,
     /// Output folder (created if needed); the runs go to its subfolders `rdivu` and
     /// `classical`.
@@ -226,8 +227,11 @@ fn main() {
         Command::Figures(a) => match a.which.as_str() {
             "patch" => figures::patch(&a.out, &a.set, a.threads, a.overwrite).map(|_| 0),
             "wedge" => figures::wedge(&a.out, &a.set, a.threads, a.overwrite).map(|_| 0),
+            "taylor_green" => {
+                figures::taylor_green(&a.out, &a.set, a.threads, a.overwrite).map(|_| 0)
+            }
             other => Err(anyhow!(
-                "unknown figure set `{other}`: available: patch, wedge"
+                "unknown figure set `{other}`: available: patch, wedge, taylor_green"
             )),
         },
         Command::Bench(a) => bench::run(&a).map(|_| 0),

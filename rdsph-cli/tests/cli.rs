@@ -658,6 +658,46 @@ fn assert_numeric_csv(path: &Path, header: &str, text_cols: usize) -> usize {
     rows
 }
 
+/// `rdsph figures taylor_green` at L/dx = 20 to t = 0.3 s (a second per scheme): the energy
+/// figure, its data, and an effective viscosity per scheme in the summary, within a factor
+/// of 10 of the physical one at this resolution.
+#[test]
+fn figures_taylor_green_writes_the_energy_figure_and_effective_viscosities() {
+    let tmp = TempDir::new("figtg");
+    let out = tmp.0.join("fig");
+    let o = rdsph(&[
+        "figures",
+        "taylor_green",
+        "--out",
+        out.to_str().unwrap(),
+        "--set",
+        "resolution=20",
+        "--set",
+        "end_time=0.3",
+    ]);
+    assert_success(&o, "rdsph figures taylor_green");
+    assert_png(&out.join("kinetic_energy.png"));
+    assert_numeric_csv(
+        &out.join("kinetic_energy.csv"),
+        "scheme,time,kinetic_energy_over_initial",
+        1,
+    );
+    let summary = text(&o.stdout);
+    for scheme in ["rdivu", "classical"] {
+        let line = summary
+            .lines()
+            .find(|l| l.starts_with(&format!("{scheme}: effective viscosity")))
+            .unwrap_or_else(|| panic!("no {scheme} line:\n{summary}"));
+        let ratio: f64 = line
+            .split(" = ")
+            .nth(1)
+            .and_then(|r| r.split(' ').next())
+            .and_then(|r| r.parse().ok())
+            .unwrap_or_else(|| panic!("{line}"));
+        assert!(ratio > 0.1 && ratio < 10.0, "{line}");
+    }
+}
+
 /// `rdsph figures wedge` on the coarsest useful setting (L/dx = 47, to t = 0.0045 s: about a
 /// second per scheme optimised), so the figures at t = 0.021 s fall back to the last snapshot.
 #[test]
@@ -731,7 +771,7 @@ fn figures_wedge_writes_every_figure_and_its_data() {
     let o = rdsph(&["figures", "nope", "--out", out.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2));
     assert!(
-        text(&o.stderr).contains("patch, wedge"),
+        text(&o.stderr).contains("patch, wedge, taylor_green"),
         "{}",
         text(&o.stderr)
     );

@@ -6,7 +6,8 @@
 //! - SIGINT and SIGTERM write a checkpoint, `summary.json` says `"interrupted"`, and the
 //!   resumed run again matches the uninterrupted one bit for bit;
 //! - a corrupted checkpoint is refused with a clear message;
-//! - `--resume DIR --end-time T` extends a completed run.
+//! - `--resume DIR --end-time T` extends a completed run;
+//! - a run with periodic sides (the Taylor-Green vortex) resumes bitwise too.
 //!
 //! `summary.json` (wall times) and `checkpoint.bin` (it stores the wall-clock timings) are
 //! the only files allowed to differ.
@@ -17,6 +18,21 @@ use std::time::{Duration, Instant};
 
 const BIN: &str = env!("CARGO_BIN_EXE_rdsph");
 const DAMBREAK: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../cases/dambreak.toml");
+const TAYLOR_GREEN: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../cases/taylor_green.toml");
+
+/// The Taylor-Green vortex (periodic along both axes) at L/dx = 60, 21 snapshots.
+const TG_ARGS: [&str; 10] = [
+    "--set",
+    "resolution=60",
+    "--set",
+    "output_interval=0.02",
+    "--set",
+    "checkpoint_interval=0.05",
+    "--end-time",
+    "0.4",
+    "--quiet",
+    "--threads=2",
+];
 
 /// A small dam break with many snapshots and checkpoints.
 const ARGS: [&str; 10] = [
@@ -257,4 +273,42 @@ fn checkpoint_of_the_portable_path_resumes_on_the_chosen_one() {
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert_same_outputs(reference, &dir.0);
+}
+
+#[test]
+fn a_periodic_run_resumes_bitwise_identical() {
+    let run = |out: &Path| {
+        Command::new(BIN)
+            .args(["run", TAYLOR_GREEN, "--out", out.to_str().unwrap()])
+            .args(TG_ARGS)
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("the rdsph binary runs")
+    };
+    let reference = TempDir::new("tg_reference");
+    assert!(
+        run(&reference.0).wait().unwrap().success(),
+        "reference run failed"
+    );
+    let dir = TempDir::new("tg_resumed");
+    let mut child = run(&dir.0);
+    wait_for_checkpoint(&dir.0);
+    std::thread::sleep(Duration::from_millis(100));
+    let ok = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(ok.success());
+    child.wait().unwrap();
+    let summary = std::fs::read_to_string(dir.0.join("summary.json")).unwrap();
+    let v: serde_json::Value = serde_json::from_str(&summary).unwrap();
+    if v["status"] == "completed" {
+        println!("the run had finished before the signal");
+        return;
+    }
+    assert_eq!(v["status"], "interrupted", "{summary}");
+    let o = resume(&dir.0, &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_same_outputs(&reference.0, &dir.0);
 }

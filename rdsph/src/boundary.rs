@@ -25,6 +25,7 @@
 
 use crate::math::{gather, Lane, Real, Vector};
 use crate::particles::{Boundary, Fluid, Slip};
+use crate::periodic::Periodic;
 use crate::scheme::Physics;
 use serde::{Deserialize, Serialize};
 
@@ -176,20 +177,21 @@ impl<const D: usize, T: Lane> PairState<D, T> {
     }
 }
 
-/// Mirrored state of boundary particle `w` seen from fluid particle `i` at `x_i` with state
-/// `si` (SCHEME.md section 6); gravity, EOS, the [`WallPressure`] limit and what the wall
+/// Mirrored state of boundary particle `w` seen from fluid particle `i` with state `si`, at
+/// separation `xiw = x_i - x_w` (the pair's, its nearest image across periodic sides;
+/// SCHEME.md section 6); gravity, EOS, the [`WallPressure`] limit and what the wall
 /// carries of `psi` ([`WallPsi`]) come from `phys`.
 /// `si.p` must be the EOS pressure of `si.rho` (as every fluid state is): the mirrored
 /// density is found from it.
 #[inline(always)]
 pub fn mirror<const D: usize>(
     si: &PairState<D>,
-    xi: &Vector<D>,
+    xiw: &Vector<D>,
     b: &Boundary<D>,
     w: usize,
     phys: &Physics<D>,
 ) -> PairState<D> {
-    let head = (phys.gravity - b.a[w]).dot(&(b.x[w] - *xi));
+    let head = (phys.hydrostatic - b.a[w]).dot(&-*xiw);
     let p = phys.wall_pressure.wall_pressure(si.p, si.rho, head);
     // from the particle's own state: p differs from p_i by the head over a support, so
     // this is the EOS series rather than the iteration of `Tait::density` (which would
@@ -241,11 +243,12 @@ pub fn penetration<const D: usize>(
     x: &Vector<D>,
     walls: impl IntoIterator<Item = usize>,
     b: &Boundary<D>,
+    periodic: &Periodic<D>,
     margin: Real,
 ) -> Option<(Real, usize)> {
     let mut best = (Real::INFINITY, usize::MAX);
     for w in walls {
-        let r2 = (*x - b.x[w]).norm2();
+        let r2 = periodic.separation(x, &b.x[w]).norm2();
         if r2 < best.0 {
             best = (r2, w);
         }
@@ -254,7 +257,7 @@ pub fn penetration<const D: usize>(
     if w == usize::MAX {
         return None;
     }
-    let behind = b.depth[w] - margin - (*x - b.x[w]).dot(&b.normal[w]);
+    let behind = b.depth[w] - margin - periodic.separation(x, &b.x[w]).dot(&b.normal[w]);
     (behind > 0.0).then_some((behind, w))
 }
 
@@ -289,6 +292,7 @@ mod tests {
         Physics {
             eos: Tait::new(1000.0, 20.0, 7.0),
             gravity: g,
+            hydrostatic: g,
             h: 0.013,
             dx: 0.01,
             viscosity: 0.0,
@@ -325,24 +329,42 @@ mod tests {
         let b = one_wall(Slip::Free, Vector([0.0, 0.0]));
         let xi = Vector([0.0, 0.01]);
         let ph = phys(g, WallPressure::RaiseOnly);
-        let s = mirror(&si, &xi, &b, 0, &ph);
+        let s = mirror(&si, &(xi - b.x[0]), &b, 0, &ph);
         assert!((s.v[0] - 0.3).abs() < 1e-15 && (s.v[1] - 0.2).abs() < 1e-15);
         assert!((s.p - (50.0 + si.rho * 9.81 * 0.02)).abs() < 1e-9);
         assert!((eos.pressure(s.rho) - s.p).abs() < 1e-8);
         assert!((s.m - s.rho * 1e-4).abs() < 1e-15);
         // the same with the default limit (positive head: identical)
-        let s2 = mirror(&si, &xi, &b, 0, &phys(g, WallPressure::NoTension));
+        let s2 = mirror(
+            &si,
+            &(xi - b.x[0]),
+            &b,
+            0,
+            &phys(g, WallPressure::NoTension),
+        );
         assert_eq!(s2.p, s.p);
         // a wall above the particle (negative head): raise_only keeps P_i, no_tension
         // lowers it linearly but never below zero
         let xi_below = Vector([0.0, -0.05]);
-        let s = mirror(&si, &xi_below, &b, 0, &ph);
+        let s = mirror(&si, &(xi_below - b.x[0]), &b, 0, &ph);
         assert_eq!(s.p, si.p);
-        let s = mirror(&si, &xi_below, &b, 0, &phys(g, WallPressure::NoTension));
+        let s = mirror(
+            &si,
+            &(xi_below - b.x[0]),
+            &b,
+            0,
+            &phys(g, WallPressure::NoTension),
+        );
         assert!((s.p - (50.0_f64 - 1000.0 * 9.81 * 0.04).max(0.0)).abs() < 1e-12);
         assert_eq!(s.p, 0.0);
         let xi_close = Vector([0.0, -0.0105]);
-        let s = mirror(&si, &xi_close, &b, 0, &phys(g, WallPressure::NoTension));
+        let s = mirror(
+            &si,
+            &(xi_close - b.x[0]),
+            &b,
+            0,
+            &phys(g, WallPressure::NoTension),
+        );
         assert!((s.p - (50.0 - si.rho * 9.81 * 0.0005)).abs() < 1e-9);
         // a particle under tension is mirrored as it is, not pulled further
         let tense = PairState {
@@ -350,7 +372,13 @@ mod tests {
             rho: eos.density(-30.0),
             ..si
         };
-        let s = mirror(&tense, &xi_below, &b, 0, &phys(g, WallPressure::NoTension));
+        let s = mirror(
+            &tense,
+            &(xi_below - b.x[0]),
+            &b,
+            0,
+            &phys(g, WallPressure::NoTension),
+        );
         assert_eq!(s.p, -30.0);
     }
 
@@ -390,7 +418,11 @@ mod tests {
             [0.999, 0.001],
             [0.95, 0.03],
         ] {
-            assert_eq!(penetration(&Vector(x), all(), &b, 0.0), None, "{x:?}");
+            assert_eq!(
+                penetration(&Vector(x), all(), &b, &Periodic::none(), 0.0),
+                None,
+                "{x:?}"
+            );
         }
         // behind the bed, in the first and the third layer, and behind the right wall
         for (x, behind) in [
@@ -398,7 +430,8 @@ mod tests {
             ([0.47, -0.27], 0.27),
             ([1.13, 0.6], 0.13),
         ] {
-            let (d, w) = penetration(&Vector(x), all(), &b, 0.0).expect("inside");
+            let (d, w) =
+                penetration(&Vector(x), all(), &b, &Periodic::none(), 0.0).expect("inside");
             assert!(
                 (d - behind).abs() < 1e-12,
                 "{x:?}: {d} behind, not {behind}"
@@ -407,32 +440,42 @@ mod tests {
             assert!(back[0] <= 1.0 + 1e-12 && back[1] >= -1e-12, "{back:?}");
             // with a margin: only what is beyond it
             let m = 0.02;
-            let (d, _) = penetration(&Vector(x), all(), &b, m).expect("beyond the margin");
+            let (d, _) = penetration(&Vector(x), all(), &b, &Periodic::none(), m)
+                .expect("beyond the margin");
             assert!((d - (behind - m)).abs() < 1e-12);
         }
         // within the margin: nothing
-        assert_eq!(penetration(&Vector([0.52, -0.03]), all(), &b, 0.04), None);
+        assert_eq!(
+            penetration(&Vector([0.52, -0.03]), all(), &b, &Periodic::none(), 0.04),
+            None
+        );
         // inside the corner block: put back on the fluid side of the corner
         let x = Vector([1.04, -0.04]);
-        let (d, w) = penetration(&x, all(), &b, 0.0).expect("inside");
+        let (d, w) = penetration(&x, all(), &b, &Periodic::none(), 0.0).expect("inside");
         let back = x + b.normal[w] * d;
         assert!(back[0] <= 1.0 + 1e-12 && back[1] >= -1e-12, "{back:?}");
         // no wall listed: nothing to say
-        assert_eq!(penetration(&Vector([0.5, -0.03]), 0..0, &b, 0.0), None);
+        assert_eq!(
+            penetration(&Vector([0.5, -0.03]), 0..0, &b, &Periodic::none(), 0.0),
+            None
+        );
     }
 
     #[test]
     fn keep_out_restores_the_surface_and_stops_the_approach_only() {
         let mut b = corner();
         let x0 = Vector([0.52, -0.03]);
-        let (d, w) = penetration(&x0, 0..b.len(), &b, 0.0).unwrap();
+        let (d, w) = penetration(&x0, 0..b.len(), &b, &Periodic::none(), 0.0).unwrap();
         let (mut x, mut v1, mut v2) = (x0, Vector([0.3, -2.0]), Vector([0.3, 0.5]));
         keep_out(&mut x, &mut [&mut v1, &mut v2], d, w, &b);
         assert!((x[1]).abs() < 1e-12 && x[0] == x0[0], "{x:?}");
         // the approach is removed, the tangential velocity and a receding one are kept
         assert_eq!(v1.0, [0.3, 0.0]);
         assert_eq!(v2.0, [0.3, 0.5]);
-        assert_eq!(penetration(&x, 0..b.len(), &b, 0.0), None);
+        assert_eq!(
+            penetration(&x, 0..b.len(), &b, &Periodic::none(), 0.0),
+            None
+        );
         // relative to a moving wall (a bed rising at 1 m/s): no slower than the bed
         b.v.iter_mut().for_each(|v| *v = Vector([0.0, 1.0]));
         let (mut x, mut v) = (x0, Vector([0.3, 0.5]));

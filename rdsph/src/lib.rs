@@ -14,7 +14,8 @@
 //!   the arithmetic path (AVX2 and FMA where the CPU has them, chosen at run time);
 //! - [`kernel`], [`eos`]: smoothing kernels and the Tait equation of state;
 //! - [`particles`]: structs of arrays for fluid and boundary particles;
-//! - [`neighbours`]: the cell-linked list; [`pairloop`]: the one pair-loop driver;
+//! - [`neighbours`]: the cell-linked list; [`periodic`]: periodic sides;
+//!   [`pairloop`]: the one pair-loop driver;
 //! - [`boundary`]: mirrored wall states shared by all schemes; [`body`]: rigid bodies;
 //!   [`open`]: damping zones that make sides of the domain non-reflecting;
 //! - [`scheme`]: the schemes, as interactions run by the driver;
@@ -42,6 +43,7 @@ pub mod neighbours;
 pub mod open;
 pub mod pairloop;
 pub mod particles;
+pub mod periodic;
 pub mod scheme;
 pub mod simulation;
 

@@ -12,6 +12,7 @@
 
 use crate::arch;
 use crate::math::{Real, Vector};
+use crate::periodic::Periodic;
 use rayon::prelude::*;
 
 /// A cell-linked list over one set of points.
@@ -31,11 +32,21 @@ pub struct CellGrid<const D: usize> {
     /// point indices (the pair loops then skip the indirection), and the order, the
     /// identity, is not kept (4 bytes per point less between list builds).
     sorted: bool,
+    /// The axes that repeat: along each, the grid spans the period with
+    /// `floor(L / cell)` cells (the last one up to twice as wide), without padding, and
+    /// the walk around a cell continues across the faces.
+    periodic: Periodic<D>,
 }
 
 impl<const D: usize> CellGrid<D> {
     /// Builds the grid over `points` with cell size `cell` (the kernel support).
     pub fn build(points: &[Vector<D>], cell: Real) -> Self {
+        Self::build_periodic(points, cell, Periodic::none())
+    }
+
+    /// [`CellGrid::build`] in a domain that repeats along the axes of `periodic`, whose
+    /// lengths must be at least three cells.
+    pub fn build_periodic(points: &[Vector<D>], cell: Real, periodic: Periodic<D>) -> Self {
         let mut grid = Self {
             origin: Vector::zero(),
             inv_cell: 1.0,
@@ -45,9 +56,16 @@ impl<const D: usize> CellGrid<D> {
             order: Vec::new(),
             points: 0,
             sorted: false,
+            periodic,
         };
         grid.rebuild(points, cell);
         grid
+    }
+
+    /// The axes that repeat.
+    #[inline(always)]
+    pub fn periodic(&self) -> &Periodic<D> {
+        &self.periodic
     }
 
     /// Rebuilds the grid over `points` in the buffers of the last build: a rate
@@ -61,6 +79,15 @@ impl<const D: usize> CellGrid<D> {
         self.cell = cell;
         for k in 0..D {
             self.dims[k] = (((hi[k] - self.origin[k]) * self.inv_cell).floor() as usize) + 2;
+            if self.periodic.on(k) {
+                let l = self.periodic.length(k);
+                self.origin[k] = self.periodic.min(k);
+                self.dims[k] = (l / cell).floor() as usize;
+                assert!(
+                    self.dims[k] >= 3,
+                    "periodic length {l} below three cells of {cell}"
+                );
+            }
         }
         self.sort(points);
     }
@@ -106,7 +133,13 @@ impl<const D: usize> CellGrid<D> {
     /// The grid over `points` with the given origin and cells along each axis (a
     /// checkpoint's, [`BuiltAt`]) instead of those of the points' bounds: the grid of
     /// then, for points in the same cells.
-    pub fn build_in(points: &[Vector<D>], cell: Real, origin: Vector<D>, dims: [usize; D]) -> Self {
+    pub fn build_in(
+        points: &[Vector<D>],
+        cell: Real,
+        origin: Vector<D>,
+        dims: [usize; D],
+        periodic: Periodic<D>,
+    ) -> Self {
         assert!(cell > 0.0, "cell size must be positive");
         let mut grid = Self {
             origin,
@@ -117,6 +150,7 @@ impl<const D: usize> CellGrid<D> {
             order: Vec::new(),
             points: 0,
             sorted: false,
+            periodic,
         };
         grid.sort(points);
         grid
@@ -133,7 +167,7 @@ impl<const D: usize> CellGrid<D> {
             let mut v = (x[k] - self.origin[k]) as f32;
             for _ in 0..64 {
                 let at = self.origin[k] + v as Real;
-                let c = ((at - self.origin[k]) * self.inv_cell) as isize;
+                let c = self.coord(k, at);
                 if c == want[k] {
                     break;
                 }
@@ -183,11 +217,28 @@ impl<const D: usize> CellGrid<D> {
     /// the clipped query ranges come out empty or a superset either way.
     #[inline(always)]
     fn coords(&self, x: &Vector<D>) -> [isize; D] {
-        let mut c = [0isize; D];
-        for k in 0..D {
-            c[k] = ((x[k] - self.origin[k]) * self.inv_cell) as isize;
+        std::array::from_fn(|k| self.coord(k, x[k]))
+    }
+
+    /// Cell coordinate of `x` along axis `k`. Along a periodic axis `x` is taken modulo
+    /// the length first (a particle may stand up to half the skin outside between list
+    /// builds) and the last, wider cell takes the rest of the period.
+    #[inline(always)]
+    fn coord(&self, k: usize, x: Real) -> isize {
+        let u = x - self.origin[k];
+        if self.periodic.on(k) {
+            let l = self.periodic.length(k);
+            let u = if u < 0.0 {
+                u + l
+            } else if u >= l {
+                u - l
+            } else {
+                u
+            };
+            ((u * self.inv_cell) as isize).clamp(0, self.dims[k] as isize - 1)
+        } else {
+            (u * self.inv_cell) as isize
         }
-        c
     }
 
     #[inline(always)]
@@ -228,9 +279,18 @@ impl<const D: usize> CellGrid<D> {
             return;
         }
         let c = self.coords(x);
-        // range of cells along the first axis (contiguous), clipped to the grid
-        let x0 = (c[0] - 1).max(0);
-        let x1 = (c[0] + 1).min(self.dims[0] as isize - 1);
+        let n0 = self.dims[0] as isize;
+        // range of cells along the first axis (contiguous), clipped to the grid; along a
+        // periodic first axis the cells beyond a face are a second range on the other side
+        let (x0, x1, wrapped) = if self.periodic.on(0) {
+            match c[0] {
+                0 => (0, 1, Some(n0 - 1)),
+                c0 if c0 == n0 - 1 => (c0 - 1, c0, Some(0)),
+                c0 => (c0 - 1, c0 + 1, None),
+            }
+        } else {
+            ((c[0] - 1).max(0), (c[0] + 1).min(n0 - 1), None)
+        };
         if x0 > x1 {
             return;
         }
@@ -239,22 +299,37 @@ impl<const D: usize> CellGrid<D> {
         'rows: for r in 0..rows {
             let mut rem = r;
             let mut stride = 1usize;
-            // linear index of (x0, c1 + o1, c2 + o2, ...)
-            let mut lin = x0 as usize;
+            // linear index of (0, c1 + o1, c2 + o2, ...)
+            let mut lin = 0usize;
             for k in 1..D {
                 stride *= self.dims[k - 1];
-                let ck = c[k] + (rem % 3) as isize - 1;
+                let n = self.dims[k] as isize;
+                let mut ck = c[k] + (rem % 3) as isize - 1;
                 rem /= 3;
-                if ck < 0 || ck >= self.dims[k] as isize {
+                if self.periodic.on(k) {
+                    ck = ck.rem_euclid(n);
+                } else if ck < 0 || ck >= n {
                     continue 'rows;
                 }
                 lin += ck as usize * stride;
             }
-            let first = self.start[lin] as usize;
-            let last = self.start[lin + (x1 - x0) as usize + 1] as usize;
-            if first < last {
-                f(first, last);
+            if let Some(w) = wrapped.filter(|&w| w < x0) {
+                self.range(lin + w as usize, lin + w as usize + 1, &mut f);
             }
+            self.range(lin + x0 as usize, lin + x1 as usize + 1, &mut f);
+            if let Some(w) = wrapped.filter(|&w| w > x1) {
+                self.range(lin + w as usize, lin + w as usize + 1, &mut f);
+            }
+        }
+    }
+
+    /// `f(first, last)` for the points of cells `c0..c1` (one row), if any.
+    #[inline(always)]
+    fn range(&self, c0: usize, c1: usize, f: &mut impl FnMut(usize, usize)) {
+        let first = self.start[c0] as usize;
+        let last = self.start[c1] as usize;
+        if first < last {
+            f(first, last);
         }
     }
 
@@ -265,7 +340,7 @@ impl<const D: usize> CellGrid<D> {
         let r2 = radius * radius;
         let mut out = Vec::new();
         self.for_each_candidate(x, |j| {
-            if (*x - points[j]).norm2() < r2 {
+            if self.periodic.separation(x, &points[j]).norm2() < r2 {
                 out.push(j);
             }
         });
@@ -638,8 +713,9 @@ fn masks<const D: usize>(
     out: &mut Vec<Mask>,
 ) {
     let x = *x;
+    let periodic = *grid.periodic();
     let near = move |p: &Vector<D>| {
-        let d2 = (x - *p).norm2();
+        let d2 = periodic.image(x - *p).norm2();
         d2 < r2 && d2 != 0.0
     };
     grid.for_each_range(
@@ -681,8 +757,9 @@ fn within<const D: usize>(
     out: &mut Vec<u32>,
 ) {
     let x = *x;
+    let periodic = *grid.periodic();
     let near = move |p: &Vector<D>| {
-        let d2 = (x - *p).norm2();
+        let d2 = periodic.image(x - *p).norm2();
         d2 < r2 && d2 != 0.0
     };
     grid.for_each_range(
@@ -783,6 +860,94 @@ mod tests {
             })
             .collect();
         compare(&p3, 0.15);
+    }
+
+    /// Nearest-image neighbours by brute force.
+    fn brute_periodic<const D: usize>(
+        per: &Periodic<D>,
+        pts: &[Vector<D>],
+        x: &Vector<D>,
+        r: Real,
+    ) -> Vec<usize> {
+        (0..pts.len())
+            .filter(|&j| per.separation(x, &pts[j]).norm2() < r * r)
+            .collect()
+    }
+
+    /// Random points in a box periodic along some axes (points up to a few per cent of a
+    /// cell outside the faces, as between list builds): the grid walk, and the lists with
+    /// a skin (fluid and walls), find exactly the nearest-image neighbours of brute force,
+    /// with periods of 3 cells (every cell of the walk distinct) and of a fractional
+    /// number of cells (the last cell wider).
+    #[test]
+    fn periodic_grids_and_lists_match_brute_force_2d_3d() {
+        fn check<const D: usize>(lo: [Real; D], hi: [Real; D], axes: &[usize], r: Real) {
+            let per = Periodic::new(Vector(lo), Vector(hi), axes);
+            let mut rng = Rng::new(11 + D as u64);
+            let pts: Vec<Vector<D>> = (0..1200)
+                .map(|_| {
+                    Vector(std::array::from_fn(|k| {
+                        let u = rng.uniform() * 1.04 - 0.02;
+                        lo[k] + u * (hi[k] - lo[k])
+                    }))
+                })
+                .collect();
+            let g = CellGrid::build_periodic(&pts, r, per);
+            let mut total = 0;
+            for x in &pts {
+                let mut a = g.neighbours_of(&pts, x, r);
+                a.sort_unstable();
+                let b = brute_periodic(&per, &pts, x, r);
+                total += b.len();
+                assert_eq!(a, b, "neighbour sets differ at {x:?}");
+            }
+            assert!(total > 4 * pts.len(), "too few neighbours: {total}");
+            // lists with a skin, the fluid against itself and against a wall set
+            let skin = 0.1 * r;
+            let wall: Vec<Vector<D>> = pts
+                .iter()
+                .step_by(7)
+                .map(|p| per.wrap(&(*p + Vector::splat(0.37 * r))))
+                .collect();
+            let fluid: Vec<Vector<D>> = pts.iter().map(|p| per.wrap(p)).collect();
+            let gf = CellGrid::build_periodic(&fluid, r + skin, per);
+            let gw = CellGrid::build_periodic(&wall, r + skin, per);
+            let mut list = NeighbourList::default();
+            list.rebuild(64, &fluid, &gf, &wall, &gw, r + skin);
+            let mut rng = Rng::new(3);
+            let now: Vec<Vector<D>> = fluid
+                .iter()
+                .map(|p| *p + Vector(std::array::from_fn(|_| (rng.uniform() - 0.5) * 0.6 * skin)))
+                .collect();
+            assert!(list.covers(&now, &wall, skin));
+            for (i, xi) in now.iter().enumerate() {
+                let mut v = Vec::new();
+                list.for_each_fluid(i, &gf, |j| {
+                    if j != i && per.separation(xi, &now[j]).norm2() < r * r {
+                        v.push(j)
+                    }
+                });
+                v.sort_unstable();
+                let want: Vec<usize> = brute_periodic(&per, &now, xi, r)
+                    .into_iter()
+                    .filter(|&j| j != i)
+                    .collect();
+                assert_eq!(v, want, "listed fluid neighbours of {i}");
+                let mut w: Vec<usize> = list
+                    .walls(i)
+                    .iter()
+                    .map(|&w| w as usize)
+                    .filter(|&w| per.separation(xi, &wall[w]).norm2() < r * r)
+                    .collect();
+                w.sort_unstable();
+                assert_eq!(w, brute_periodic(&per, &wall, xi, r), "walls of {i}");
+            }
+        }
+        check::<2>([0.0, -0.2], [0.34, 0.4], &[0], 0.1);
+        check::<2>([0.0, 0.0], [0.37, 0.345], &[0, 1], 0.1);
+        check::<2>([-1.0, 0.0], [-0.5, 0.35], &[1], 0.1);
+        check::<3>([0.0, 0.0, 0.0], [0.35, 0.34, 0.42], &[0, 1, 2], 0.1);
+        check::<3>([0.0, 0.0, 0.0], [0.5, 0.3, 0.34], &[2], 0.1);
     }
 
     /// Lattice points with the radius an exact multiple of the spacing put many points on
@@ -1047,7 +1212,7 @@ mod tests {
         list.rebuild(64, &pts, &g, &wall, &gw, cell);
         let b = list.built_at().clone();
         let x = b.positions();
-        let g2 = CellGrid::build_in(&x, cell, b.origin, b.dims);
+        let g2 = CellGrid::build_in(&x, cell, b.origin, b.dims, Periodic::none());
         let back = NeighbourList::restore(64, &b, &x, &g2, &gw, cell).expect("same offsets");
         assert_eq!(back.built_at(), &b);
         let now: Vec<Vector<2>> = pts

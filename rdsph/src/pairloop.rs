@@ -37,6 +37,7 @@ use crate::arch;
 use crate::kernel::Kernel;
 use crate::math::{gather, Lane, Lanes, Lanes32, Real, Scalar, Vector, LANES, LANES32};
 use crate::neighbours::{CellGrid, NeighbourList};
+use crate::periodic::Periodic;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -255,11 +256,17 @@ pub struct Neighbourhood<'a, const D: usize, K: Kernel<D>> {
     pub list: Option<&'a NeighbourList<D>>,
 }
 
-/// Whether `x_j` is a neighbour of `x_i`: `0 < |x_i - x_j|^2 < support2`. The one test
-/// of every path (grid walk, lists, lists with a skin), so that all see the same pairs.
+/// Whether `x_j` is a neighbour of `x_i`: `0 < |x_i - x_j|^2 < support2`, the separation
+/// taken as its nearest image across periodic faces. The one test of every path (grid
+/// walk, lists, lists with a skin), so that all see the same pairs.
 #[inline(always)]
-fn inside<const D: usize>(xi: &Vector<D>, xj: &Vector<D>, support2: Real) -> bool {
-    let r2 = (*xi - *xj).norm2();
+fn inside<const D: usize>(
+    periodic: &Periodic<D>,
+    xi: &Vector<D>,
+    xj: &Vector<D>,
+    support2: Real,
+) -> bool {
+    let r2 = periodic.separation(xi, xj).norm2();
     r2 < support2 && r2 != 0.0
 }
 
@@ -271,13 +278,19 @@ impl<const D: usize, K: Kernel<D>> Neighbourhood<'_, D, K> {
     /// Geometry of the pair `(x_i, x_j)`, or `None` outside the support or at `r = 0`.
     #[inline(always)]
     fn pair(&self, xi: &Vector<D>, xj: &Vector<D>, support2: Real) -> Option<Pair<D>> {
-        inside(xi, xj, support2).then(|| self.geometry(xi, xj))
+        inside(self.periodic(), xi, xj, support2).then(|| self.geometry(xi, xj))
+    }
+
+    /// The axes that repeat (those of the fluid grid; the wall grid has the same).
+    #[inline(always)]
+    pub fn periodic(&self) -> &Periodic<D> {
+        self.fluid_grid.periodic()
     }
 
     /// Geometry of a pair inside the support with `r > 0`.
     #[inline(always)]
     fn geometry(&self, xi: &Vector<D>, xj: &Vector<D>) -> Pair<D> {
-        Pair::from_separation(&self.kernel, *xi - *xj)
+        Pair::from_separation(&self.kernel, self.periodic().separation(xi, xj))
     }
 
     /// Calls `f(j)` for every point `j` of `points` (gridded by `grid`) with
@@ -300,13 +313,13 @@ impl<const D: usize, K: Kernel<D>> Neighbourhood<'_, D, K> {
             |first, last| {
                 if grid.is_sorted() {
                     for j in first..last {
-                        if inside(x, &points[j], s2) {
+                        if inside(grid.periodic(), x, &points[j], s2) {
                             f(j);
                         }
                     }
                 } else {
                     for &j in &order[first..last] {
-                        if inside(x, &points[j as usize], s2) {
+                        if inside(grid.periodic(), x, &points[j as usize], s2) {
                             f(j as usize);
                         }
                     }
@@ -342,12 +355,13 @@ impl<const D: usize, K: Kernel<D>> Neighbourhood<'_, D, K> {
         xi: &Vector<D>,
         js: &[usize; W],
     ) -> Pair<D, T> {
-        // x_i - x_j formed in f64, then rounded to the lane type
+        // x_i - x_j formed in f64 (its nearest image), then rounded to the lane type
+        let periodic = self.periodic();
         let xij = gather::vectors_map(
             self.fluid_x,
             js,
             #[inline(always)]
-            |c, xj| <Lanes as Scalar>::splat(xi[c]) - xj,
+            |c, xj| periodic.image_of(c, <Lanes as Scalar>::splat(xi[c]) - xj),
         );
         Pair::from_separation(&self.kernel, xij)
     }
@@ -377,7 +391,7 @@ impl<const D: usize, K: Kernel<D>> Neighbourhood<'_, D, K> {
             self.fluid_grid,
             #[inline(always)]
             |j| {
-                if !T::FILTERED || inside(xi, &fluid_x[j], s2) {
+                if !T::FILTERED || inside(self.periodic(), xi, &fluid_x[j], s2) {
                     js[n] = j;
                     n += 1;
                     if n == W {
@@ -421,7 +435,8 @@ impl<const D: usize, K: Kernel<D>> Neighbourhood<'_, D, K> {
     /// pair: the separation formed in `f64`, then rounded).
     #[inline(always)]
     fn geometry32(&self, xi: &Vector<D>, xj: &Vector<D>) -> Pair<D, f32> {
-        let xij = Vector(std::array::from_fn(|c| (xi[c] - xj[c]) as f32));
+        let d = self.periodic().separation(xi, xj);
+        let xij = Vector(std::array::from_fn(|c| d[c] as f32));
         Pair::from_separation(&self.kernel, xij)
     }
 
@@ -696,7 +711,7 @@ pub fn for_each_fluid_near<const D: usize, K: Kernel<D>>(
 ) {
     let s2 = nb.kernel.support() * nb.kernel.support();
     nb.fluid_grid.for_each_candidate(x, |j| {
-        let r2 = (*x - nb.fluid_x[j]).norm2();
+        let r2 = nb.periodic().separation(x, &nb.fluid_x[j]).norm2();
         if r2 < s2 {
             f(j, nb.kernel.w(r2.sqrt()));
         }

@@ -11,7 +11,7 @@
 //!   wall surface, which is the face normal on a face and the bisector at a corner.
 
 use super::body::BodyConfig;
-use super::{Case, CaseError, FluidRegion, Wall};
+use super::{Case, CaseError, FluidRegion, InitialState, Wall};
 use crate::eos::Tait;
 use crate::math::{Real, Vector};
 use crate::particles::{Boundary, Fluid};
@@ -51,7 +51,8 @@ pub fn build<const D: usize>(case: &Case, eos: &Tait, file: &str) -> Result<Setu
     assert_eq!(case.dimension, D);
     super::sanity::resources(case, file)?;
     let dx = case.dx();
-    let g = vector::<D>(&case.gravity_vec());
+    // the hydrostatic state balances gravity but along periodic axes
+    let g = case.hydrostatic_gravity::<D>();
     let mut fluid = Fluid::default();
     let vol = dx.powi(D as i32);
     for (n, region) in case.fluid.iter().enumerate() {
@@ -63,14 +64,12 @@ pub fn build<const D: usize>(case: &Case, eos: &Tait, file: &str) -> Result<Setu
                 "region holds no particle at this dx",
             ));
         }
-        let v0 = region
-            .velocity
-            .as_ref()
-            .map(|v| vector::<D>(v))
-            .unwrap_or_default();
+        let key = format!("fluid[{n}]");
+        let fields = region.fields(D, file, &key)?;
         let gn = g.norm();
+        let hydrostatic = gn > 0.0 && region.hydrostatic && fields.state.is_none();
         // free surface: the region's highest point against gravity
-        let top = if gn > 0.0 && region.hydrostatic {
+        let top = if hydrostatic {
             let up = -g / gn;
             region_vertices::<D>(region)
                 .iter()
@@ -79,15 +78,50 @@ pub fn build<const D: usize>(case: &Case, eos: &Tait, file: &str) -> Result<Setu
         } else {
             0.0
         };
+        let vkeys: Vec<String> = (0..D).map(|k| format!("{key}.velocity[{k}]")).collect();
         for x in pts {
-            let p = if gn > 0.0 && region.hydrostatic {
-                let depth = top + x.dot(&g) / gn;
-                eos.rho0 * gn * depth.max(0.0)
-            } else {
-                0.0
+            let mut v = Vector::<D>::zero();
+            for k in 0..D {
+                v[k] = fields.velocity[k].at(&x.0, file, &vkeys[k])?;
+            }
+            let (rho, p) = match &fields.state {
+                Some(InitialState::Pressure(f)) => {
+                    let p = f.at(&x.0, file, &format!("{key}.pressure"))?;
+                    (eos.density(p), p)
+                }
+                Some(InitialState::Density(f)) => {
+                    let rho = f.at(&x.0, file, &format!("{key}.density"))?;
+                    if rho <= 0.0 {
+                        return Err(CaseError::new(
+                            file,
+                            format!("{key}.density"),
+                            format!("must be positive, got {rho} at {:?}", x.0),
+                        ));
+                    }
+                    (rho, eos.pressure(rho))
+                }
+                None => {
+                    let p = if hydrostatic {
+                        let depth = top + x.dot(&g) / gn;
+                        eos.rho0 * gn * depth.max(0.0)
+                    } else {
+                        0.0
+                    };
+                    (eos.density(p), p)
+                }
             };
-            let rho = eos.density(p);
-            fluid.push(x, v0, rho, p, rho * cell);
+            if !rho.is_finite() || rho <= 0.0 {
+                return Err(CaseError::new(
+                    file,
+                    format!("{key}.pressure"),
+                    format!(
+                        "gives no density at {:?}: the pressure is below the equation of \
+                         state's range",
+                        x.0
+                    ),
+                ));
+            }
+            fluid.push(x, v, rho, p, rho * cell);
         }
     }
     let mut boundary = Boundary::default();
@@ -697,6 +731,8 @@ mod tests {
             polygon: Some(vec![vec![0.0, 0.0], vec![1.0, 0.0], vec![0.0, 1.0]]),
             velocity: None,
             hydrostatic: false,
+            pressure: None,
+            density: None,
         };
         let (pts, cell) = fill_region::<2>(&r, 0.01);
         assert_eq!(cell, 0.01 * 0.01);

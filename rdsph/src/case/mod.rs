@@ -5,6 +5,7 @@
 //! the reason on one line ([`CaseError`]).
 
 pub mod body;
+pub mod field;
 pub mod geometry;
 pub mod sanity;
 
@@ -201,6 +202,16 @@ pub struct Domain {
     /// What to do with particles that leave it. Default `"remove"`.
     #[serde(default)]
     pub on_exit: OnExit,
+    /// Axes along which the domain repeats (`"x"`, `"y"`, `"z"`): a particle leaving
+    /// through one face comes back through the other, and particles near one face have
+    /// neighbours near the other ([`crate::periodic`]). Default none.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub periodic: Vec<String>,
+}
+
+/// Names of the axes in `d` dimensions.
+pub fn all_axes(d: usize) -> Vec<String> {
+    ["x", "y", "z"][..d].iter().map(|s| s.to_string()).collect()
 }
 
 /// Bounds beyond which a run is declared unstable and stopped, and resource bounds checked
@@ -296,13 +307,85 @@ pub struct FluidRegion {
     /// A closed polygon, vertices `[x, y]` (2-D only).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub polygon: Option<Vec<Vec<Real>>>,
-    /// Initial velocity (m/s). Default zero.
+    /// Initial velocity (m/s), each component a number or an expression of the
+    /// coordinates ([`field`]: `["-100*x", "100*y"]`). Default zero.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub velocity: Option<Vec<Real>>,
+    pub velocity: Option<Vec<field::Value>>,
     /// Start in hydrostatic equilibrium under gravity, free surface at the region's top.
-    /// Default true.
+    /// Default true. Ignored where `pressure` or `density` is given.
     #[serde(default = "d_true")]
     pub hydrostatic: bool,
+    /// Initial pressure (Pa), a number or an expression of the coordinates; the density
+    /// follows from the equation of state. Default: hydrostatic (or zero).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pressure: Option<field::Value>,
+    /// Initial density (kg/m^3), a number or an expression of the coordinates, instead of
+    /// `pressure`; the pressure follows from the equation of state.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub density: Option<field::Value>,
+}
+
+/// The initial fields of a fluid region, parsed ([`FluidRegion::fields`]).
+#[derive(Clone, Debug)]
+pub struct RegionFields {
+    /// Velocity components (m/s).
+    pub velocity: Vec<field::Field>,
+    /// Pressure (Pa) or density (kg/m^3), where given.
+    pub state: Option<InitialState>,
+}
+
+/// The thermodynamic field a region is started from, where it is given.
+#[derive(Clone, Debug)]
+pub enum InitialState {
+    /// Pressure (Pa).
+    Pressure(field::Field),
+    /// Density (kg/m^3).
+    Density(field::Field),
+}
+
+impl FluidRegion {
+    /// The region's initial fields, parsed for `d` dimensions; errors name `file` and
+    /// the keys under `key` (`fluid[N]`).
+    pub fn fields(&self, d: usize, file: &str, key: &str) -> Result<RegionFields, CaseError> {
+        let velocity = match &self.velocity {
+            None => vec![field::Field::Constant(0.0); d],
+            Some(v) if v.len() != d => {
+                return Err(CaseError::new(
+                    file,
+                    format!("{key}.velocity"),
+                    format!("needs {d} components (dimension = {d}), got {}", v.len()),
+                ))
+            }
+            Some(v) => v
+                .iter()
+                .enumerate()
+                .map(|(k, c)| field::Field::parse(c, d, file, &format!("{key}.velocity[{k}]")))
+                .collect::<Result<_, _>>()?,
+        };
+        let state = match (&self.pressure, &self.density) {
+            (Some(_), Some(_)) => {
+                return Err(CaseError::new(
+                    file,
+                    key,
+                    "give `pressure` or `density`, not both",
+                ))
+            }
+            (Some(p), None) => Some(InitialState::Pressure(field::Field::parse(
+                p,
+                d,
+                file,
+                &format!("{key}.pressure"),
+            )?)),
+            (None, Some(r)) => Some(InitialState::Density(field::Field::parse(
+                r,
+                d,
+                file,
+                &format!("{key}.density"),
+            )?)),
+            (None, None) => None,
+        };
+        Ok(RegionFields { velocity, state })
+    }
 }
 
 fn d_true() -> bool {
@@ -457,7 +540,7 @@ impl Case {
         }
         for f in &mut self.fluid {
             if f.velocity.is_none() {
-                f.velocity = Some(vec![0.0; d]);
+                f.velocity = Some(vec![field::Value::Number(0.0); d]);
             }
         }
         let top = self.fluid_top();
@@ -497,11 +580,111 @@ impl Case {
         top.is_finite().then_some(top)
     }
 
+    /// Indices of the periodic axes of `[domain]` (validated names).
+    pub fn periodic_axes(&self) -> Vec<usize> {
+        let names = all_axes(3);
+        self.domain
+            .periodic
+            .iter()
+            .filter_map(|a| names.iter().position(|n| n == a))
+            .collect()
+    }
+
+    /// Gravity without its components along the periodic axes: what a fluid at rest
+    /// balances by a pressure gradient ([`crate::scheme::Physics::hydrostatic`]).
+    pub fn hydrostatic_gravity<const D: usize>(&self) -> crate::math::Vector<D> {
+        let mut g = crate::math::Vector::<D>::from_slice(&self.gravity_vec());
+        for k in self.periodic_axes() {
+            g[k] = 0.0;
+        }
+        g
+    }
+
+    /// The periodic sides of `[domain]`.
+    pub fn periodic<const D: usize>(&self) -> crate::periodic::Periodic<D> {
+        crate::periodic::Periodic::new(
+            crate::math::Vector::from_slice(&self.domain.min),
+            crate::math::Vector::from_slice(&self.domain.max),
+            &self.periodic_axes(),
+        )
+    }
+
     /// The case as TOML, every default filled in.
     pub fn to_toml(&self) -> String {
         let v = toml::Value::try_from(self).expect("a case always serialises");
         toml::to_string_pretty(&v).expect("a TOML value always prints")
     }
+}
+
+/// Checks `domain.periodic`: known, distinct axes, each at least three cells of the
+/// neighbour search long (so that the walk across a face meets each cell once,
+/// [`crate::periodic`]), and nothing laid on or acting at a periodic face: box walls with
+/// a face across a periodic axis, open boundaries on one, and bodies (which do not cross
+/// periodic faces).
+fn periodic_sides(c: &Case, file: &str) -> Result<(), CaseError> {
+    let d = c.dimension;
+    let err = |k: &str, m: String| Err(CaseError::new(file, k, m));
+    let axes = all_axes(d);
+    let mut seen = Vec::new();
+    for a in &c.domain.periodic {
+        let Some(k) = axes.iter().position(|n| n == a) else {
+            return err(
+                "domain.periodic",
+                format!("unknown axis `{a}`, expected some of {axes:?}"),
+            );
+        };
+        if seen.contains(&k) {
+            return err("domain.periodic", format!("axis `{a}` given twice"));
+        }
+        seen.push(k);
+        let length = c.domain.max[k] - c.domain.min[k];
+        // as the search sizes its cells: the kernel support 2h plus the skin
+        let cell = 2.0 * c.h() + c.neighbour_skin * c.h();
+        if (length / cell).floor() < 3.0 {
+            return err(
+                "domain.periodic",
+                format!(
+                    "axis `{a}` is {length} m long, below three cells of the neighbour \
+                     search (3 x (2h + skin) = {:.4e} m): make the domain longer or dx smaller",
+                    3.0 * cell
+                ),
+            );
+        }
+        for (n, w) in c.wall.iter().enumerate() {
+            let faces = w.faces.clone().unwrap_or_else(|| all_faces(d));
+            if w.boxed.is_some() && faces.iter().any(|f| f.starts_with(a.as_str())) {
+                return err(
+                    &format!("wall[{n}].faces"),
+                    format!("a wall face across the periodic axis `{a}`"),
+                );
+            }
+        }
+        for (n, o) in c.open_boundary.iter().enumerate() {
+            if o.side.starts_with(a.as_str()) {
+                return err(
+                    &format!("open_boundary[{n}].side"),
+                    format!("an open side on the periodic axis `{a}`"),
+                );
+            }
+        }
+    }
+    if let Some(n) = c.wall.iter().position(|w| w.moving) {
+        if !seen.is_empty() {
+            return err(
+                &format!("wall[{n}].moving"),
+                "walls that move through a domain with periodic sides are not supported (a \
+                 wall may still have a velocity, `moving = false`)"
+                    .into(),
+            );
+        }
+    }
+    if !seen.is_empty() && !c.body.is_empty() {
+        return err(
+            "body",
+            "bodies in a domain with periodic sides are not supported".into(),
+        );
+    }
+    Ok(())
 }
 
 /// Names of the faces of a box in `d` dimensions.
@@ -849,6 +1032,7 @@ fn validate(c: &Case, file: &str) -> Result<(), CaseError> {
             return err("domain", format!("min must be below max on axis {k}"));
         }
     }
+    periodic_sides(c, file)?;
     if c.fluid.is_empty() {
         return err("fluid", "at least one [[fluid]] region is required".into());
     }
@@ -894,9 +1078,7 @@ fn validate(c: &Case, file: &str) -> Result<(), CaseError> {
             }
             _ => return err(&key, "give exactly one of `box` or `polygon`".into()),
         }
-        if let Some(v) = &f.velocity {
-            vec_len(&format!("{key}.velocity"), v)?;
-        }
+        f.fields(d, file, &key)?;
     }
     for (n, w) in c.wall.iter().enumerate() {
         let key = format!("wall[{n}]");

@@ -96,7 +96,7 @@ pub fn pair_terms<const D: usize, T: Scalar>(
     if par.diffusion != Diffusion::None {
         let mut drho_ij = si.rho - sj.rho;
         if par.diffusion == Diffusion::Fourtakas {
-            let dp = T::splat(phys.eos.rho0) * Vector::lift(&phys.gravity).dot(&pair.xij);
+            let dp = T::splat(phys.eos.rho0) * Vector::lift(&phys.hydrostatic).dot(&pair.xij);
             drho_ij -= phys.eos.density_excess(dp);
         }
         let vol_j = sj.m * si.rho * inv_rr; // m_j / rho_j
@@ -225,8 +225,8 @@ impl<const D: usize> Interaction<D> for Forces<'_, D> {
         self.lane_terms(&si, &[j], 1, pair, &mut acc.sums);
     }
     #[inline(always)]
-    fn wall(&self, i: usize, w: usize, pair: &Pair<D>, acc: &mut Sums<D>) {
-        let sw = mirror(&acc.si, &self.fluid.x[i], self.boundary, w, self.phys);
+    fn wall(&self, _i: usize, w: usize, pair: &Pair<D>, acc: &mut Sums<D>) {
+        let sw = mirror(&acc.si, &pair.xij, self.boundary, w, self.phys);
         let (a, d) = pair_terms(&acc.si, &sw, pair, &self.params, self.phys);
         acc.sums.add_wall(a, d);
     }

@@ -459,8 +459,8 @@ impl<const D: usize, O: From<Gradients<D>> + Send> Interaction<D> for GradientSw
         acc.add_lanes(&pair_factors(&acc.si_lanes, &sj, pair), n);
     }
     #[inline(always)]
-    fn wall(&self, i: usize, w: usize, pair: &Pair<D>, acc: &mut GradAcc<D>) {
-        let sw = mirror(&acc.si, &self.fluid.x[i], self.boundary, w, self.phys);
+    fn wall(&self, _i: usize, w: usize, pair: &Pair<D>, acc: &mut GradAcc<D>) {
+        let sw = mirror(&acc.si, &pair.xij, self.boundary, w, self.phys);
         acc.add_wall(&pair_factors(&acc.si, &sw, pair));
     }
     // kept out of line: inlined into the pair loop, it makes the whole sweep about 13 %

@@ -173,8 +173,14 @@ impl SchemeConfig {
 pub struct Physics<const D: usize> {
     /// Equation of state.
     pub eos: Tait,
-    /// Gravity (m/s^2).
+    /// Gravity, the body force per unit mass (m/s^2).
     pub gravity: Vector<D>,
+    /// The part of `gravity` that a fluid at rest balances by a pressure gradient, which
+    /// the hydrostatic corrections use (mirrored wall pressures, the Fourtakas diffusion,
+    /// the first-order Riemann states): `gravity` without its components along periodic
+    /// axes, where the pressure is periodic and has no mean gradient, so that a body force
+    /// along them (a Poiseuille flow's) is balanced by the walls' friction (m/s^2).
+    pub hydrostatic: Vector<D>,
     /// Smoothing length (m).
     pub h: Real,
     /// Initial particle spacing (m).
@@ -565,6 +571,7 @@ pub(crate) mod lanes_check {
             Physics {
                 eos: water(),
                 gravity,
+                hydrostatic: gravity,
                 h: self.kernel.h(),
                 dx: 0.01,
                 viscosity,

@@ -300,7 +300,7 @@ impl<const D: usize, S: Stored> Forces<'_, D, S> {
             }
             _ => {
                 let e = unit(&x_ji, r);
-                let g = Vector::lift(&self.phys.gravity);
+                let g = Vector::lift(&self.phys.hydrostatic);
                 let dp_eq = T::splat(self.phys.eos.rho0) * g.dot(&x_ji);
                 (first_order_sides(si, &sj, &e), dp_eq, e)
             }
@@ -363,7 +363,7 @@ impl<const D: usize, S: Stored> Interaction<D> for Forces<'_, D, S> {
             }
             None => {
                 let e = unit(&x_ji, pair.r);
-                let dp_eq = self.phys.eos.rho0 * self.phys.gravity.dot(&x_ji);
+                let dp_eq = self.phys.eos.rho0 * self.phys.hydrostatic.dot(&x_ji);
                 (first_order_sides(&si, &sj, &e), dp_eq, e)
             }
         };
@@ -459,6 +459,7 @@ mod tests {
         Physics {
             eos: Tait::new(1000.0, 20.0, 7.0),
             gravity: Vector::zero(),
+            hydrostatic: Vector::zero(),
             h: 0.013,
             dx: 0.01,
             viscosity,

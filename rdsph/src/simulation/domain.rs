@@ -3,7 +3,7 @@
 
 use crate::case::{Case, OnExit};
 use crate::integrate::HalfStep;
-use crate::math::Vector;
+use crate::math::{Real, Vector};
 use crate::particles::{retain, Fluid};
 use crate::scheme::Rate;
 use rayon::prelude::*;
@@ -17,6 +17,8 @@ pub struct Domain<const D: usize> {
     pub hi: Vector<D>,
     /// What happens to a particle outside.
     pub on_exit: OnExit,
+    /// Axes along which the domain repeats: no particle leaves through their faces.
+    pub periodic: [bool; D],
 }
 
 impl<const D: usize> Domain<D> {
@@ -26,19 +28,26 @@ impl<const D: usize> Domain<D> {
             lo: Vector::from_slice(&case.domain.min),
             hi: Vector::from_slice(&case.domain.max),
             on_exit: case.domain.on_exit,
+            periodic: std::array::from_fn(|k| case.periodic_axes().contains(&k)),
         }
     }
 
-    /// Whether `x` is inside (the faces included).
+    /// Whether `x` is inside (the faces included; any coordinate along a periodic axis).
     #[inline(always)]
     pub fn contains(&self, x: &Vector<D>) -> bool {
-        (0..D).all(|k| x[k] >= self.lo[k] && x[k] <= self.hi[k])
+        (0..D).all(|k| self.periodic[k] || (x[k] >= self.lo[k] && x[k] <= self.hi[k]))
     }
 
     /// The box when leaving it stops the run, for the stability screen
     /// ([`crate::integrate::Screen::domain`]); `None` when particles that leave are removed.
+    /// Periodic axes are unbounded there.
     pub fn stops_at(&self) -> Option<(Vector<D>, Vector<D>)> {
-        (self.on_exit == OnExit::Stop).then_some((self.lo, self.hi))
+        let (mut lo, mut hi) = (self.lo, self.hi);
+        for k in (0..D).filter(|&k| self.periodic[k]) {
+            lo[k] = Real::NEG_INFINITY;
+            hi[k] = Real::INFINITY;
+        }
+        (self.on_exit == OnExit::Stop).then_some((lo, hi))
     }
 
     /// Removes the fluid particles outside (with their rates and half-step state) unless
@@ -88,6 +97,7 @@ mod tests {
             lo: Vector([0.0, 0.0]),
             hi: Vector([1.0, 1.0]),
             on_exit,
+            periodic: [false; 2],
         }
     }
 

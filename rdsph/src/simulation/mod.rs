@@ -121,6 +121,7 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
         let phys = Physics {
             eos,
             gravity: Vector::from_slice(&case.gravity_vec()),
+            hydrostatic: case.hydrostatic_gravity(),
             h,
             dx: case.dx(),
             viscosity: case.viscosity,
@@ -138,6 +139,7 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
             &mut boundary,
             kernel.support(),
             case.neighbour_skin * h,
+            case.periodic::<D>(),
         );
         let first_body = case.wall.len();
         let bodies: Vec<RigidBody<D>> = case
@@ -474,6 +476,7 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
             &mut self.fluid,
             &mut self.half.v,
             &self.boundary,
+            self.search.periodic(),
             self.phys.dx,
         );
         self.wall_returns += back.len() as u64;

@@ -79,7 +79,8 @@ pub fn wall_pressure<const D: usize, K: Kernel<D>>(
     let (mut sp, mut sw) = (0.0, 0.0);
     for_each_fluid_near(nb, &xw, |i, wgt| {
         let si = PairState::of_fluid(fluid, i);
-        let m = mirror(&si, &fluid.x[i], boundary, w, phys);
+        let xiw = nb.periodic().separation(&fluid.x[i], &xw);
+        let m = mirror(&si, &xiw, boundary, w, phys);
         sp += m.p * wgt;
         sw += wgt;
     });

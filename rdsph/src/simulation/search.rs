@@ -15,6 +15,7 @@ use crate::math::{Real, Vector};
 use crate::neighbours::{BuiltAt, CellGrid, NeighbourList};
 use crate::pairloop::{Neighbourhood, CHUNK};
 use crate::particles::{permute, Boundary, Fluid};
+use crate::periodic::Periodic;
 
 /// Grids and lists of one run.
 #[derive(Clone, Debug)]
@@ -31,26 +32,41 @@ pub struct Search<const D: usize> {
     listed: bool,
     /// List builds so far.
     builds: u64,
+    /// The axes that repeat: positions are wrapped into the domain at each list build.
+    periodic: Periodic<D>,
 }
 
 impl<const D: usize> Search<D> {
     /// The grids of `fluid` and `boundary` for a kernel of support `support` and lists
     /// with a skin `skin` (m). The boundary particles are put in cell order once, here:
-    /// they move only with bodies and moving walls. No lists yet: the first
-    /// [`Search::update`] builds them.
-    pub fn new(fluid: &Fluid<D>, boundary: &mut Boundary<D>, support: Real, skin: Real) -> Self {
+    /// they move only with bodies and moving walls. Along the axes of `periodic` the walls
+    /// are wrapped into the domain. No lists yet: the first [`Search::update`] builds them.
+    pub fn new(
+        fluid: &Fluid<D>,
+        boundary: &mut Boundary<D>,
+        support: Real,
+        skin: Real,
+        periodic: Periodic<D>,
+    ) -> Self {
         let cell = support + skin;
-        let mut wall_grid = CellGrid::build(&boundary.x, cell);
+        periodic.wrap_all(&mut boundary.x);
+        let mut wall_grid = CellGrid::build_periodic(&boundary.x, cell, periodic);
         wall_grid.sort_points(|order| boundary.permute(order));
         Self {
-            fluid_grid: CellGrid::build(&fluid.x, cell),
+            fluid_grid: CellGrid::build_periodic(&fluid.x, cell, periodic),
             wall_grid,
             list: NeighbourList::default(),
             skin,
             cell,
             listed: false,
             builds: 0,
+            periodic,
         }
+    }
+
+    /// The axes that repeat.
+    pub fn periodic(&self) -> &Periodic<D> {
+        &self.periodic
     }
 
     /// Cell size of the grids and radius of the lists (m).
@@ -109,7 +125,8 @@ impl<const D: usize> Search<D> {
 
     /// Makes the grids and lists serve the current positions: the wall grid rebuilt when
     /// walls move (`walls_move`); when the lists no longer cover the positions, the fluid
-    /// grid rebuilt, `fluid` and `half` reordered by it, and the lists built again.
+    /// grid rebuilt (the positions wrapped into the domain along periodic axes first),
+    /// `fluid` and `half` reordered by it, and the lists built again.
     /// `before_rebuild` runs first in that case (to release memory the rebuild may reuse).
     pub fn update(
         &mut self,
@@ -126,6 +143,7 @@ impl<const D: usize> Search<D> {
             return;
         }
         before_rebuild();
+        self.periodic.wrap_all(&mut fluid.x);
         self.fluid_grid.rebuild(&fluid.x, self.cell);
         self.fluid_grid.sort_points(|order| {
             fluid.permute(order);
@@ -176,13 +194,13 @@ impl<const D: usize> Search<D> {
         let restored = match lists {
             Some(ckpt::Lists::Stored(b)) if b.x.len() == nf && b.wall_x.len() == nb => {
                 let x = b.positions();
-                let grid = CellGrid::build_in(&x, cell, b.origin, b.dims);
-                let wall_grid = CellGrid::build(&b.wall_x, cell);
+                let grid = CellGrid::build_in(&x, cell, b.origin, b.dims, self.periodic);
+                let wall_grid = CellGrid::build_periodic(&b.wall_x, cell, self.periodic);
                 NeighbourList::restore(CHUNK, &b, &x, &grid, &wall_grid, cell).map(|l| (l, grid))
             }
             Some(ckpt::Lists::Exact(x, bx)) if x.len() == nf && bx.len() == nb => {
-                let grid = CellGrid::build(&x, cell);
-                let wall_grid = CellGrid::build(&bx, cell);
+                let grid = CellGrid::build_periodic(&x, cell, self.periodic);
+                let wall_grid = CellGrid::build_periodic(&bx, cell, self.periodic);
                 let mut list = NeighbourList::default();
                 list.rebuild(CHUNK, &x, &grid, &bx, &wall_grid, cell);
                 Some((list, grid))
@@ -196,11 +214,11 @@ impl<const D: usize> Search<D> {
                 self.listed = true;
             }
             None => {
-                self.fluid_grid = CellGrid::build(fluid_x, cell);
+                self.fluid_grid = CellGrid::build_periodic(fluid_x, cell, self.periodic);
                 self.listed = false;
             }
         }
-        self.wall_grid = CellGrid::build(wall_x, cell);
+        self.wall_grid = CellGrid::build_periodic(wall_x, cell, self.periodic);
     }
 }
 
@@ -234,6 +252,7 @@ mod tests {
             &mut boundary,
             WendlandC2::<2>::new(h).support(),
             0.1 * h,
+            Periodic::none(),
         );
         let mut released = false;
         s.update(&mut fluid, &mut half, &boundary.x, false, || {
@@ -258,7 +277,7 @@ mod tests {
         let h = 0.13;
         let skin = 0.2 * h;
         let support = WendlandC2::<2>::new(h).support();
-        let mut s = Search::new(&fluid, &mut boundary, support, skin);
+        let mut s = Search::new(&fluid, &mut boundary, support, skin, Periodic::none());
         s.update(&mut fluid, &mut half, &boundary.x, false, || {});
         (s, fluid, boundary, half, skin)
     }

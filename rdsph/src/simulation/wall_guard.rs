@@ -8,6 +8,7 @@ use crate::boundary::{keep_out, penetration, KEEP_OUT_MARGIN};
 use crate::math::{Real, Vector};
 use crate::neighbours::NeighbourList;
 use crate::particles::{Boundary, Fluid};
+use crate::periodic::Periodic;
 
 /// A fluid particle the guard put back.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -38,6 +39,7 @@ pub fn keep_out_of_walls<const D: usize>(
     fluid: &mut Fluid<D>,
     half_v: &mut [Vector<D>],
     boundary: &Boundary<D>,
+    periodic: &Periodic<D>,
     dx: Real,
 ) -> Vec<PutBack<D>> {
     use rayon::prelude::*;
@@ -51,7 +53,7 @@ pub fn keep_out_of_walls<const D: usize>(
         .with_walls()
         .filter_map(|(i, walls)| {
             let walls = walls.iter().map(|&w| w as usize);
-            penetration(&x[i], walls, boundary, margin).map(|(d, w)| (i, d, w))
+            penetration(&x[i], walls, boundary, periodic, margin).map(|(d, w)| (i, d, w))
         })
         .collect();
     behind
@@ -88,7 +90,13 @@ mod tests {
             psi: Vec::new(),
         };
         let support = WendlandC2::<2>::new(1.3 * dx).support();
-        let mut s = Search::new(&fluid, &mut boundary, support, 0.1 * support);
+        let mut s = Search::new(
+            &fluid,
+            &mut boundary,
+            support,
+            0.1 * support,
+            Periodic::none(),
+        );
         s.update(&mut fluid, &mut half, &boundary.x, false, || {});
         // the particle nearest (0.35, 0): moved to y = -0.4 dx (0.15 dx past the line at
         // -KEEP_OUT_MARGIN dx) and moving down
@@ -102,7 +110,14 @@ mod tests {
         fluid.v[i] = Vector([0.3, -2.0]);
         half.v[i] = Vector([0.3, -1.0]);
         let before = fluid.clone();
-        let back = keep_out_of_walls(s.list(), &mut fluid, &mut half.v, &boundary, dx);
+        let back = keep_out_of_walls(
+            s.list(),
+            &mut fluid,
+            &mut half.v,
+            &boundary,
+            &Periodic::none(),
+            dx,
+        );
         assert_eq!(back.len(), 1);
         // the momentum of the half-step velocity it lost, at its new position
         assert_eq!(back[0].momentum.0, [0.0, fluid.mass[i]]);
@@ -118,6 +133,14 @@ mod tests {
             assert_eq!(fluid.v[k], before.v[k]);
         }
         // a second pass finds nobody
-        assert!(keep_out_of_walls(s.list(), &mut fluid, &mut half.v, &boundary, dx).is_empty());
+        assert!(keep_out_of_walls(
+            s.list(),
+            &mut fluid,
+            &mut half.v,
+            &boundary,
+            &Periodic::none(),
+            dx
+        )
+        .is_empty());
     }
 }

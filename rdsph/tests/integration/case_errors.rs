@@ -489,7 +489,7 @@ fn overrides_take_effect() {
     );
     assert_eq!(c.dx(), 0.01);
     assert_eq!(c.scheme.classical.alpha, 0.05);
-    assert_eq!(c.fluid[0].velocity, Some(vec![1.0, 0.0]));
+    assert_eq!(c.fluid[0].velocity, Some(vec![1.0.into(), 0.0.into()]));
     assert_eq!(c.name, "renamed");
     // later overrides win, and they create missing tables
     let c = ok(BASE, &["dx=0.02", "dx=0.04", "limits.min_dt_ratio=1e-3"]);
