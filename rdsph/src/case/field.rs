@@ -35,7 +35,7 @@ pub enum Field {
     /// A constant.
     Constant(Real),
     /// A parsed expression and, for each of its variables in its order, the coordinate.
-    Expr(FlatEx<Real>, Vec<usize>),
+    Expr(Box<FlatEx<Real>>, Vec<usize>),
 }
 
 /// Names of the coordinates in `d` dimensions.
@@ -80,7 +80,7 @@ impl Field {
                 }
             }
         }
-        let field = Field::Expr(ex, vars);
+        let field = Field::Expr(Box::new(ex), vars);
         // one evaluation at the origin catches what parsing lets through (an operator
         // given the wrong number of arguments); non-finite values there are allowed
         if let Err(e) = field.try_at(&[0.0; 3][..d]) {
