@@ -1,5 +1,5 @@
-//! Periodic boundaries: the domain repeats itself along some axes (SCHEME.md section 6,
-//! "Periodic sides").
+//! Periodic boundaries: the domain repeats itself along some axes (an addition to
+//! SCHEME.md, which has no periodic sides; docs/cases.md, `[domain]`).
 //!
 //! Along a periodic axis of length `L` a particle near one face has neighbours near the
 //! other, and the separation of a pair is its nearest image: `x_i - x_j` shifted by `L` to

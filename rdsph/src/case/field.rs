@@ -61,7 +61,7 @@ impl Field {
         if text.trim().is_empty() {
             return fail("empty expression".into());
         }
-        let ex = match FlatEx::<Real>::parse(text) {
+        let ex = match FlatEx::<Real>::parse(&expand_exponents(text)) {
             Ok(ex) => ex,
             Err(e) => {
                 let msg = e.to_string().replace(['\n', '\r'], " ");
@@ -125,6 +125,51 @@ impl Field {
     }
 }
 
+/// `text` with every number in scientific notation (`5e6`, `1.5E-3`) written out in
+/// decimal (`5000000`, `0.0015`: the exact value, as `f64` displays it), which the parser
+/// reads; names (`x2e3`) and the constant `E` are left alone.
+fn expand_exponents(text: &str) -> String {
+    let b = text.as_bytes();
+    let mut out = String::with_capacity(text.len());
+    let mut i = 0;
+    while i < b.len() {
+        let starts_number = (b[i].is_ascii_digit()
+            || (b[i] == b'.' && b.get(i + 1).is_some_and(u8::is_ascii_digit)))
+            && (i == 0 || !(b[i - 1].is_ascii_alphanumeric() || b[i - 1] == b'_'));
+        if !starts_number {
+            let c = text[i..].chars().next().expect("in bounds");
+            out.push(c);
+            i += c.len_utf8();
+            continue;
+        }
+        let mut j = i;
+        while j < b.len() && (b[j].is_ascii_digit() || b[j] == b'.') {
+            j += 1;
+        }
+        let mut k = j;
+        if k < b.len() && (b[k] == b'e' || b[k] == b'E') {
+            k += 1;
+            if k < b.len() && (b[k] == b'+' || b[k] == b'-') {
+                k += 1;
+            }
+            let digits = k;
+            while k < b.len() && b[k].is_ascii_digit() {
+                k += 1;
+            }
+            if k > digits {
+                if let Ok(v) = text[i..k].parse::<Real>() {
+                    out.push_str(&format!("{v}"));
+                    i = k;
+                    continue;
+                }
+            }
+        }
+        out.push_str(&text[i..j]);
+        i = j;
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -143,6 +188,11 @@ mod tests {
         // variables in any order of appearance
         let g = parse("z - 2*x", 3).unwrap();
         assert_eq!(g.at(&[1.0, 7.0, 5.0], "", "").unwrap(), 3.0);
+        // scientific notation, and the constant E beside it
+        let s = parse("5e6*(1 - x^2) + 1.5E-3*y + 2*E", 2).unwrap();
+        let want = 5e6 * 0.75 + 1.5e-3 * 2.0 + 2.0 * std::f64::consts::E;
+        assert!((s.at(&[0.5, 2.0], "", "").unwrap() - want).abs() < 1e-9);
+        assert_eq!(expand_exponents("x*1e-3+2.5E+2-E"), "x*0.001+250-E");
         let c = Field::parse(&Value::Number(2.5), 2, "", "").unwrap();
         assert!(c.is_constant() && c.at(&[9.0, 9.0], "", "").unwrap() == 2.5);
     }

@@ -414,7 +414,7 @@ impl<const D: usize, S: Stored> Interaction<D> for Forces<'_, D, S> {
     #[inline(always)]
     fn wall(&self, i: usize, w: usize, pair: &Pair<D>, acc: &mut Sums<D>) {
         let si = acc.si;
-        let sw = mirror(&si, &self.fluid.x[i], self.boundary, w, self.phys);
+        let sw = mirror(&si, &pair.xij, self.boundary, w, self.phys);
         let e = unit(&-pair.xij, pair.r);
         // no reconstruction across walls: first-order mirrored states, whose pressure
         // differs from the particle's by the hydrostatic correction alone

@@ -231,7 +231,7 @@ impl<const D: usize> Interaction<D> for ShiftSweep<'_, D> {
     #[inline(always)]
     fn wall(&self, i: usize, w: usize, pair: &Pair<D>, acc: &mut ShiftAcc<D>) {
         let si = acc.si;
-        let sw = mirror(&si, &self.fluid.x[i], self.boundary, w, self.phys);
+        let sw = mirror(&si, &pair.xij, self.boundary, w, self.phys);
         self.add(sw.volume(), pair, acc);
     }
     fn finish(&self, _i: usize, acc: &ShiftAcc<D>) -> Vector<D> {

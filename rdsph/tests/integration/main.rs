@@ -13,6 +13,7 @@ mod case_fuzz;
 mod cavity;
 mod dambreak;
 mod determinism;
+mod elliptical_drop;
 mod hydrostatic;
 mod open_boundary;
 mod outputs;

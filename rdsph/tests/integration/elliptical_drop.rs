@@ -1,0 +1,190 @@
+//! The elliptical drop (Monaghan 1994; cases/elliptical_drop.toml): a disc of radius 1 m
+//! started with `u = -A x`, `v = A y`, `A = 100 1/s`, no gravity, free surface all round.
+//! The drop stays an ellipse; its semi-axes follow the ODE of the case file, integrated
+//! here by RK4 (`b = 1.9445 m` at `t = 0.0076 s`), and the pressure is the analytic
+//! `p0(t) (1 - x^2/a^2 - y^2/b^2)`.
+//!
+//! Measured at `t = 0.0076 s`:
+//! - the semi-axes from the particles' second moments: a uniform ellipse has `<x^2> =
+//!   a^2/4`, so `a = 2 sqrt(<x^2>)`, each divided by its value at `t = 0` (which removes
+//!   the lattice disc's own offset from the circle, about `dx/(2R)`);
+//! - the semi-axes from the outermost particles, plus half a spacing (reported only);
+//! - the RMS pressure error against the analytic field over the particles, over `p0(t)`.
+//!
+//! Bounds: the major semi-axis `b` within 1 % at `dx = 0.025 m` (5,000 particles, CI) and
+//! at `dx = 0.0125 m` (20,000, long suite), for R-div(u) and classical SPH. The minor one
+//! converges at first order only (every scheme's drop stays too wide along `x`, by about
+//! one spacing at 5,000 particles: docs/validation.md): within one and a half spacings in
+//! CI, its error falling at every refinement in the long suite (`dx = 0.025, 0.0125,
+//! 0.00625 m`, observed orders printed), as the pressure error must. R-div(u)'s pressure
+//! error is below classical SPH's (the cleaning removes the acoustic noise).
+
+use crate::common;
+
+use rdsph::kernel::WendlandC2;
+use rdsph::math::Real;
+use rdsph::Simulation;
+
+const A0: Real = 100.0;
+const T_END: Real = 0.0076;
+
+/// `(A, a)` at `t` from `(100, 1)` by RK4 (`b = 1/a`).
+fn exact(t: Real) -> (Real, Real) {
+    let f = |a_rate: Real, a: Real| {
+        let b = 1.0 / a;
+        (
+            a_rate * a_rate * (a * a - b * b) / (a * a + b * b),
+            -a_rate * a,
+        )
+    };
+    let n = 20_000;
+    let h = t / n as Real;
+    let (mut big_a, mut a) = (A0, 1.0);
+    for _ in 0..n {
+        let k1 = f(big_a, a);
+        let k2 = f(big_a + 0.5 * h * k1.0, a + 0.5 * h * k1.1);
+        let k3 = f(big_a + 0.5 * h * k2.0, a + 0.5 * h * k2.1);
+        let k4 = f(big_a + h * k3.0, a + h * k3.1);
+        big_a += h / 6.0 * (k1.0 + 2.0 * k2.0 + 2.0 * k3.0 + k4.0);
+        a += h / 6.0 * (k1.1 + 2.0 * k2.1 + 2.0 * k3.1 + k4.1);
+    }
+    (big_a, a)
+}
+
+/// Semi-axes from the second moments of the particles.
+fn moment_axes(sim: &Simulation<2, WendlandC2<2>>) -> (Real, Real) {
+    let f = sim.fluid();
+    let m: Real = f.mass.iter().sum();
+    let (sx, sy) = (0..f.len()).fold((0.0, 0.0), |s, i| {
+        (
+            s.0 + f.mass[i] * f.x[i][0].powi(2),
+            s.1 + f.mass[i] * f.x[i][1].powi(2),
+        )
+    });
+    (2.0 * (sx / m).sqrt(), 2.0 * (sy / m).sqrt())
+}
+
+struct DropRun {
+    /// Relative errors of the semi-axes `a` (x) and `b` (y), from the moments.
+    err_a: Real,
+    err_b: Real,
+    /// RMS pressure error over `p0`.
+    p_err: Real,
+}
+
+fn run(scheme: &str, dx: Real) -> DropRun {
+    let d = format!("dx={dx}");
+    let kind = format!("scheme.kind={scheme}");
+    let case = common::case("elliptical_drop.toml", &[&d, &kind]);
+    let mut sim = Simulation::<2, WendlandC2<2>>::new(&case, "elliptical_drop.toml").unwrap();
+    let (a0, b0) = moment_axes(&sim);
+    sim.advance_to(T_END)
+        .unwrap_or_else(|e| panic!("{scheme}: {e}"));
+    let (a_sph, b_sph) = moment_axes(&sim);
+    let (big_a, a) = exact(sim.time());
+    let b = 1.0 / a;
+    let err_a = a_sph / a0 / a - 1.0;
+    let err_b = b_sph / b0 / b - 1.0;
+    let f = sim.fluid();
+    let reach = |k: usize| f.x.iter().map(|x| x[k].abs()).fold(0.0, Real::max) + 0.5 * dx;
+    let p0 = case.rho0 * big_a * big_a * a * a * b * b / (a * a + b * b);
+    let p_err = ((0..f.len())
+        .map(|i| {
+            let x = f.x[i];
+            let p = p0 * (1.0 - (x[0] / a).powi(2) - (x[1] / b).powi(2));
+            (f.p[i] - p).powi(2)
+        })
+        .sum::<Real>()
+        / f.len() as Real)
+        .sqrt()
+        / p0;
+    println!(
+        "{scheme}, dx = {dx} ({} particles): semi-axes from moments a {a_sph:.4} b {b_sph:.4} \
+         (errors {:+.2} %, {:+.2} %), outermost particles a {:.4} b {:.4}, exact a {a:.4} \
+         b {b:.4}; RMS pressure error {:.2} % of p0 = {p0:.3e} Pa",
+        f.len(),
+        100.0 * err_a,
+        100.0 * err_b,
+        reach(0),
+        reach(1),
+        100.0 * p_err
+    );
+    DropRun {
+        err_a,
+        err_b,
+        p_err,
+    }
+}
+
+#[test]
+fn the_exact_semi_axis_is_the_published_one() {
+    let (_, a) = exact(T_END);
+    assert!((1.0 / a - 1.9445).abs() < 1e-4, "b = {}", 1.0 / a);
+}
+
+#[test]
+fn elliptical_drop_follows_the_exact_semi_axes() {
+    let dx = 0.025;
+    let runs: Vec<(&str, DropRun)> = ["rdivu", "classical"]
+        .iter()
+        .map(|&s| (s, run(s, dx)))
+        .collect();
+    for (scheme, r) in &runs {
+        assert!(
+            r.err_b.abs() < 0.01,
+            "{scheme}: major semi-axis off by {:.4}",
+            r.err_b
+        );
+        // the minor semi-axis (0.51 m, some 20 spacings) is the first-order one: within
+        // one and a half spacings
+        let (_, a) = exact(T_END);
+        assert!(
+            r.err_a.abs() * a < 1.5 * dx,
+            "{scheme}: minor semi-axis off by {:.4}",
+            r.err_a
+        );
+    }
+    // the cleaning removes acoustic noise from the pressure
+    assert!(
+        runs[0].1.p_err < runs[1].1.p_err,
+        "R-div(u) pressure error {:.3} not below classical's {:.3}",
+        runs[0].1.p_err,
+        runs[1].1.p_err
+    );
+}
+
+#[test]
+#[ignore = "long: elliptical drop at 20,000 and 80,000 particles"]
+fn elliptical_drop_converges() {
+    let _g = common::long_test();
+    for scheme in ["rdivu", "classical"] {
+        let r0 = run(scheme, 0.025);
+        let r1 = run(scheme, 0.0125);
+        let r2 = run(scheme, 0.00625);
+        assert!(
+            r1.err_b.abs() < 0.01,
+            "{scheme} at 20,000 particles: b off by {:.4}",
+            r1.err_b
+        );
+        let order = |e0: Real, e1: Real| (e0 / e1).ln() / 2f64.ln();
+        println!(
+            "{scheme}: minor semi-axis error order {:.2}, {:.2}; pressure error {:.4} -> {:.4} -> {:.4}",
+            order(r0.err_a.abs(), r1.err_a.abs()),
+            order(r1.err_a.abs(), r2.err_a.abs()),
+            r0.p_err,
+            r1.p_err,
+            r2.p_err
+        );
+        for (e0, e1, what) in [
+            (r0.err_a.abs(), r1.err_a.abs(), "minor semi-axis"),
+            (r1.err_a.abs(), r2.err_a.abs(), "minor semi-axis"),
+            (r0.p_err, r1.p_err, "pressure"),
+            (r1.p_err, r2.p_err, "pressure"),
+        ] {
+            assert!(
+                e1 < e0,
+                "{scheme}: the {what} error does not fall ({e0:.4} -> {e1:.4})"
+            );
+        }
+    }
+}
