@@ -20,7 +20,7 @@
 //! 20,000 particles; beyond, it levels off at the acoustic noise of the weakly compressible
 //! pressure (about 10 % of `p0` for R-div(u): `p0` is 0.6 % of `rho0 c0 A b`), which is
 //! reported, not asserted. R-div(u)'s pressure error is below classical SPH's at 5,000
-//! particles (the cleaning removes acoustic noise).
+//! particles (46 % against 59 %; the Riemann scheme without cleaning has 37 %, reported).
 
 use crate::common;
 
@@ -147,7 +147,7 @@ fn elliptical_drop_follows_the_exact_semi_axes() {
             r.err_a
         );
     }
-    // the cleaning removes acoustic noise from the pressure
+    // R-div(u)'s pressure is less noisy than classical SPH's
     assert!(
         runs[0].1.p_err < runs[1].1.p_err,
         "R-div(u) pressure error {:.3} not below classical's {:.3}",
