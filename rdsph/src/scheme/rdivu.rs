@@ -412,7 +412,7 @@ impl<const D: usize, S: Stored> Interaction<D> for Forces<'_, D, S> {
         acc.sums.add_fluid_lanes(t.acc, t.div, 1);
     }
     #[inline(always)]
-    fn wall(&self, i: usize, w: usize, pair: &Pair<D>, acc: &mut Sums<D>) {
+    fn wall(&self, _i: usize, w: usize, pair: &Pair<D>, acc: &mut Sums<D>) {
         let si = acc.si;
         let sw = mirror(&si, &pair.xij, self.boundary, w, self.phys);
         let e = unit(&-pair.xij, pair.r);

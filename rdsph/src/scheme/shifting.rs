@@ -229,7 +229,7 @@ impl<const D: usize> Interaction<D> for ShiftSweep<'_, D> {
         self.add(vj, pair, acc);
     }
     #[inline(always)]
-    fn wall(&self, i: usize, w: usize, pair: &Pair<D>, acc: &mut ShiftAcc<D>) {
+    fn wall(&self, _i: usize, w: usize, pair: &Pair<D>, acc: &mut ShiftAcc<D>) {
         let si = acc.si;
         let sw = mirror(&si, &pair.xij, self.boundary, w, self.phys);
         self.add(sw.volume(), pair, acc);
