@@ -167,14 +167,19 @@ mod tests {
     fn lane_images_are_the_one_pair_images() {
         let p = strip();
         let ds = [-2.9, -1.0000001, -0.3, 0.0, 0.999, 1.0, 1.7, 2.95];
-        for chunk in ds.chunks(LANES) {
-            let lanes = Lanes::from_fn(|k| chunk[k]);
-            let got = p.image_of(0, lanes);
-            for (k, &d) in chunk.iter().enumerate() {
-                assert_eq!(got.get(k).to_bits(), p.image_of(0, d).to_bits(), "{d}");
-                assert!(p.image_of(0, d).abs() <= 1.0 + 1e-15, "{d}");
-            }
+        for &d in &ds {
+            assert!(p.image_of(0, d).abs() <= 1.0 + 1e-15, "{d}");
         }
+        // on the path where lane operations run (none on a CPU without it)
+        crate::arch::with_lanes(|_| {
+            for chunk in ds.chunks(LANES) {
+                let lanes = Lanes::from_fn(|k| chunk[k]);
+                let got = p.image_of(0, lanes);
+                for (k, &d) in chunk.iter().enumerate() {
+                    assert_eq!(got.get(k).to_bits(), p.image_of(0, d).to_bits(), "{d}");
+                }
+            }
+        });
     }
 
     #[test]
