@@ -117,6 +117,24 @@ fn wait_for_checkpoint(dir: &Path) {
     }
 }
 
+/// Waits for `child`'s first checkpoint in `dir`, lets it run `ms` more milliseconds, then
+/// sends it `sig` (`-INT`, `-TERM`) and waits for it to exit; returns its exit status.
+fn signal_after_checkpoint(
+    child: &mut Child,
+    dir: &Path,
+    ms: u64,
+    sig: &str,
+) -> std::process::ExitStatus {
+    wait_for_checkpoint(dir);
+    std::thread::sleep(Duration::from_millis(ms));
+    let ok = Command::new("kill")
+        .args([sig, &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(ok.success());
+    child.wait().unwrap()
+}
+
 /// A pseudo-random delay in `[0, max_ms)` ms from the clock (printed, to rerun a failure).
 fn random_ms(max_ms: u64) -> u64 {
     let nanos = std::time::SystemTime::now()
@@ -155,14 +173,7 @@ fn sigint_and_sigterm_checkpoint_then_resume_is_bitwise_identical() {
     for sig in ["-INT", "-TERM"] {
         let dir = TempDir::new(&format!("sig{sig}"));
         let mut child = start(&dir.0);
-        wait_for_checkpoint(&dir.0);
-        std::thread::sleep(Duration::from_millis(200));
-        let ok = Command::new("kill")
-            .args([sig, &child.id().to_string()])
-            .status()
-            .unwrap();
-        assert!(ok.success());
-        let status = child.wait().unwrap();
+        let status = signal_after_checkpoint(&mut child, &dir.0, 200, sig);
         let summary = std::fs::read_to_string(dir.0.join("summary.json")).unwrap();
         let v: serde_json::Value = serde_json::from_str(&summary).unwrap();
         if v["status"] == "completed" {
@@ -255,14 +266,7 @@ fn checkpoint_of_the_portable_path_resumes_on_the_chosen_one() {
         .stderr(Stdio::null())
         .spawn()
         .expect("the rdsph binary runs");
-    wait_for_checkpoint(&dir.0);
-    std::thread::sleep(Duration::from_millis(200));
-    let ok = Command::new("kill")
-        .args(["-TERM", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(ok.success());
-    child.wait().unwrap();
+    signal_after_checkpoint(&mut child, &dir.0, 200, "-TERM");
     let bytes = std::fs::read(dir.0.join("checkpoint.bin")).unwrap();
     let written = rdsph::io::checkpoint::decode_arithmetic(&bytes).unwrap();
     assert_eq!(written.map(|a| a.simd), Some("portable".to_string()));
@@ -293,14 +297,7 @@ fn a_periodic_run_resumes_bitwise_identical() {
     );
     let dir = TempDir::new("tg_resumed");
     let mut child = run(&dir.0);
-    wait_for_checkpoint(&dir.0);
-    std::thread::sleep(Duration::from_millis(100));
-    let ok = Command::new("kill")
-        .args(["-TERM", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(ok.success());
-    child.wait().unwrap();
+    signal_after_checkpoint(&mut child, &dir.0, 100, "-TERM");
     let summary = std::fs::read_to_string(dir.0.join("summary.json")).unwrap();
     let v: serde_json::Value = serde_json::from_str(&summary).unwrap();
     if v["status"] == "completed" {
