@@ -20,6 +20,9 @@ pub const WEDGE_CASE: &str = include_str!("../../cases/wedge.toml");
 /// The built-in Taylor-Green vortex (2-D, periodic, Re = 100).
 pub const TAYLOR_GREEN_CASE: &str = include_str!("../../cases/taylor_green.toml");
 
+/// The built-in Poiseuille flow started from rest (Morris, Fox & Zhu 1997).
+pub const POISEUILLE_CASE: &str = include_str!("../../cases/poiseuille.toml");
+
 /// The schemes compared in every figure, R-div(u) first.
 pub const SCHEMES: [&str; 2] = ["rdivu", "classical"];
 
@@ -359,6 +362,142 @@ pub fn taylor_green(
         "E / E(0)",
         &format!("Taylor-Green vortex, Re = 100, L/dx = {res:.0}: kinetic energy"),
     )?;
+    std::fs::write(out.join("summary.txt"), &s)?;
+    print!("{s}");
+    println!("figures in {}", out.display());
+    Ok(())
+}
+
+/// The Poiseuille series: the velocity at height `y` (m) and time `t` (s) of a channel of
+/// width `l` (m) driven from rest by the body force `f` (m/s^2), kinematic viscosity `nu`.
+fn poiseuille_series(y: f64, t: f64, l: f64, f: f64, nu: f64) -> f64 {
+    let pi = std::f64::consts::PI;
+    let transient: f64 = (0..200)
+        .map(|k| {
+            let n = (2 * k + 1) as f64;
+            4.0 * f * l * l / (nu * pi.powi(3) * n.powi(3))
+                * (n * pi * y / l).sin()
+                * (-n * n * pi * pi * nu * t / (l * l)).exp()
+        })
+        .sum();
+    f * y * (l - y) / (2.0 * nu) - transient
+}
+
+/// `rdsph figures poiseuille`: the velocity profiles of the Poiseuille flow started from
+/// rest at Morris et al.'s (1997) times and at the end, R-div(u) and classical SPH (the
+/// mean of each row of particles) against the series solution, one figure per scheme, and
+/// the RMS error of the particles' velocities over `u_max` at each time.
+pub fn poiseuille(
+    out: &Path,
+    set: &[String],
+    threads: Option<usize>,
+    overwrite: bool,
+) -> Result<()> {
+    const FILE: &str = "cases/poiseuille.toml";
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let case = rdsph::case::parse(POISEUILLE_CASE, FILE, "poiseuille", set)?;
+    let nu = case.viscosity / case.rho0;
+    let l = case.reference_length.unwrap_or(1e-3);
+    let force = case.gravity_vec()[0];
+    let u_max = force * l * l / (8.0 * nu);
+    let dx = case.dx();
+    let rows = (l / dx).round() as usize;
+    let times = [0.0225, 0.045, 0.1125, 0.225, case.end_time];
+    let dirs = run_schemes(
+        POISEUILLE_CASE,
+        FILE,
+        "poiseuille",
+        out,
+        set,
+        threads,
+        overwrite,
+    )?;
+    let mut csv = String::from("scheme,time,y_over_l,u_over_umax,series\n");
+    let mut s = format!(
+        "Poiseuille flow, L/dx = {rows}, u_max = {u_max:.3e} m/s; RMS (u - u_series)/u_max\n"
+    );
+    for (dir, scheme) in dirs.iter().zip(SCHEMES) {
+        let mut curves = Vec::new();
+        let mut errors = Vec::new();
+        for (k, &t) in times.iter().enumerate() {
+            let (ts, snap) = snapshot_at(dir, Some(t))?;
+            if (ts - t).abs() > 1e-6 {
+                return Err(anyhow!(
+                    "{}: no snapshot at t = {t} (nearest {ts})",
+                    dir.display()
+                ));
+            }
+            let (_, vx) = crate::field_values(&snap, "vx")?;
+            let kind = snap.field("kind");
+            let (mut sum, mut count, mut err2, mut n) =
+                (vec![0.0; rows], vec![0usize; rows], 0.0, 0usize);
+            for (p, &u) in vx.iter().enumerate() {
+                if kind.is_some_and(|kd| kd.get(p, 0) != 0.0) {
+                    continue;
+                }
+                let y = snap.points[3 * p + 1] as f64;
+                err2 += ((u - poiseuille_series(y, ts, l, force, nu)) / u_max).powi(2);
+                n += 1;
+                let row = ((y / dx).floor().max(0.0) as usize).min(rows - 1);
+                sum[row] += u;
+                count[row] += 1;
+            }
+            errors.push((err2 / n.max(1) as f64).sqrt());
+            let mut points = Vec::new();
+            for r in 0..rows {
+                if count[r] > 0 {
+                    let y = (r as f64 + 0.5) * dx;
+                    let u = sum[r] / count[r] as f64;
+                    let series = poiseuille_series(y, ts, l, force, nu);
+                    let _ = writeln!(
+                        csv,
+                        "{scheme},{ts},{},{},{}",
+                        y / l,
+                        u / u_max,
+                        series / u_max
+                    );
+                    points.push((y / l, u / u_max));
+                }
+            }
+            let tl = fmt_time(ts);
+            curves.push(plot::Curve {
+                name: format!("{scheme}, t = {tl} s"),
+                points,
+                colour: k,
+                stroke: plot::Stroke::Points,
+            });
+            curves.push(plot::Curve {
+                name: format!("series, t = {tl} s"),
+                points: (0..=100)
+                    .map(|j| {
+                        let y = l * j as f64 / 100.0;
+                        (y / l, poiseuille_series(y, ts, l, force, nu) / u_max)
+                    })
+                    .collect(),
+                colour: k,
+                stroke: plot::Stroke::Solid,
+            });
+        }
+        let _ = writeln!(
+            s,
+            "{scheme}: {}",
+            times
+                .iter()
+                .zip(&errors)
+                .map(|(t, e)| format!("t = {} s: {e:.4}", fmt_time(*t)))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+        plot::curve_figure(
+            &out.join(format!("velocity_{scheme}.png")),
+            &curves,
+            &[],
+            "y / L",
+            "u / u_max",
+            &format!("Poiseuille flow from rest, {scheme}, L/dx = {rows}"),
+        )?;
+    }
+    std::fs::write(out.join("velocity.csv"), csv)?;
     std::fs::write(out.join("summary.txt"), &s)?;
     print!("{s}");
     println!("figures in {}", out.display());

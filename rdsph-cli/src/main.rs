@@ -63,7 +63,8 @@ See docs/performance.md."
 struct FiguresArgs {
     /// Which figure set: `patch` (paper figures 1-3), `wedge` (the free-falling wedge:
     /// figures 4-5, force, velocity and pressure coefficient on the wedge) or
-    /// `taylor_green` (the Taylor-Green vortex's kinetic energy and effective viscosity).
+    /// `taylor_green` (the Taylor-Green vortex's kinetic energy and effective viscosity) or
+    /// `poiseuille` (the Poiseuille flow's velocity profiles against the series).
     which: String,
     /// Output folder (created if needed); the runs go to its subfolders `rdivu` and
     /// `classical`.
@@ -230,8 +231,9 @@ fn main() {
             "taylor_green" => {
                 figures::taylor_green(&a.out, &a.set, a.threads, a.overwrite).map(|_| 0)
             }
+            "poiseuille" => figures::poiseuille(&a.out, &a.set, a.threads, a.overwrite).map(|_| 0),
             other => Err(anyhow!(
-                "unknown figure set `{other}`: available: patch, wedge, taylor_green"
+                "unknown figure set `{other}`: available: patch, wedge, taylor_green, poiseuille"
             )),
         },
         Command::Bench(a) => bench::run(&a).map(|_| 0),

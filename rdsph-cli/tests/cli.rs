@@ -698,6 +698,40 @@ fn figures_taylor_green_writes_the_energy_figure_and_effective_viscosities() {
     }
 }
 
+/// `rdsph figures poiseuille` at the case's L/dx = 20 (7,000 steps of 200 particles a
+/// scheme): a profile figure per scheme, the row means beside the series in the CSV, and
+/// each scheme's RMS error at every time, within the 3 % of `u_max` that
+/// `poiseuille::poiseuille_flow_follows_the_series_solution` asserts at this resolution.
+#[test]
+fn figures_poiseuille_writes_the_profiles_and_their_errors() {
+    let tmp = TempDir::new("figpoiseuille");
+    let out = tmp.0.join("fig");
+    let o = rdsph(&["figures", "poiseuille", "--out", out.to_str().unwrap()]);
+    assert_success(&o, "rdsph figures poiseuille");
+    for scheme in ["rdivu", "classical"] {
+        assert_png(&out.join(format!("velocity_{scheme}.png")));
+    }
+    assert_numeric_csv(
+        &out.join("velocity.csv"),
+        "scheme,time,y_over_l,u_over_umax,series",
+        1,
+    );
+    let summary = text(&o.stdout);
+    for scheme in ["rdivu", "classical"] {
+        let line = summary
+            .lines()
+            .find(|l| l.starts_with(&format!("{scheme}: t = ")))
+            .unwrap_or_else(|| panic!("no {scheme} line:\n{summary}"));
+        let errors: Vec<f64> = line
+            .split(": ")
+            .skip(2)
+            .filter_map(|e| e.split(',').next().and_then(|v| v.parse().ok()))
+            .collect();
+        assert_eq!(errors.len(), 5, "{line}");
+        assert!(errors.iter().all(|e| *e < 0.03), "{line}");
+    }
+}
+
 /// `rdsph figures wedge` on the coarsest useful setting (L/dx = 47, to t = 0.0045 s: about a
 /// second per scheme optimised), so the figures at t = 0.021 s fall back to the last snapshot.
 #[test]

@@ -13,6 +13,10 @@
 //!
 //! and the pair `(i, w)` is then handled by the very same pair function as a fluid pair.
 //!
+//! With `wall_no_slip = "viscous"` a no-slip wall shows the flux terms (continuity, the
+//! Riemann states, artificial viscosity) the free-slip mirror and the viscous term the
+//! linear extension of the fluid's velocity ([`WallNoSlip`]).
+//!
 //! The hydrostatic correction is limited so that a wall never pulls ([`WallPressure`]):
 //! SCHEME.md clamps the head itself (`max(0, head)`, `raise_only`), which keeps the wall
 //! pressure at `P_i` for wall particles *above* the fluid particle. On a vertical wall that
@@ -91,6 +95,38 @@ pub enum WallBalance {
     Hydrostatic,
     /// The plain solver at walls (SCHEME.md section 6).
     None,
+}
+
+/// How a no-slip wall pair mirrors the velocity.
+///
+/// SCHEME.md section 6 gives a no-slip wall the one velocity `2 v_w - u_i` (`full`, the
+/// default), so the continuity equation, the `div` of R-div(u) (the source of `psi`) and
+/// the Riemann normal velocities see `2 (u_i - v_w)`, its tangential part included. Along a
+/// uniform flat wall that part cancels by symmetry (the Poiseuille flow gives the same
+/// digits with either choice); where the wall velocity jumps (a lid meeting fixed corner
+/// columns) `2 sum_w V_w (u_i - v_w) . grad W` is a mass source of order `rho U / dx` that
+/// no physical flow has, and it throws particles out of the cavity. And every layer gets
+/// the same velocity, exact for the first layer seen from the first fluid row only: the
+/// rows next to a wall in a plane Couette flow get `+-0.08 mu U/(rho L dx)` instead of 0.
+///
+/// `viscous` (Adami, Hu & Adams 2012; Morris, Fox & Zhu 1997) gives the flux terms the
+/// free-slip mirror `u_i - 2 ((u_i - v_w) . n_w) n_w`, whose relative velocity is the
+/// wall's normal motion alone, and the viscous term and the velocity gradient the linear
+/// extension of the fluid's velocity through the surface ([`viscous_velocity`]): the lid
+/// is no mass source (`wall_models::a_lid_meeting_fixed_corner_columns_is_no_mass_source`),
+/// the Couette rows are exact, and the steady Poiseuille error halves. It is not the
+/// default because the lid-driven cavity moves away from Ghia et al. with it (u RMS 0.055
+/// against 0.035 U at L/dx = 30, 0.035 against 0.022 at 60, with classical SPH) and its
+/// corner particles reach the walls' guard line (docs/validation.md, "Lid-driven cavity").
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum WallNoSlip {
+    /// `2 v_w - u_i` in every term (SCHEME.md section 6).
+    #[default]
+    Full,
+    /// The free-slip mirror in the flux terms; the no-slip velocity, extended linearly
+    /// through the surface, in the viscous term and the velocity gradient.
+    Viscous,
 }
 
 /// The state of one side of a pair as the pair functions see it: of one pair (`T = Real`)
@@ -179,8 +215,10 @@ impl<const D: usize, T: Lane> PairState<D, T> {
 
 /// Mirrored state of boundary particle `w` seen from fluid particle `i` with state `si`, at
 /// separation `xiw = x_i - x_w` (the pair's, its nearest image across periodic sides;
-/// SCHEME.md section 6); gravity, EOS, the [`WallPressure`] limit and what the wall
-/// carries of `psi` ([`WallPsi`]) come from `phys`.
+/// SCHEME.md section 6), as the flux terms see it; gravity, EOS, the [`WallPressure`]
+/// limit, what the wall carries of `psi` ([`WallPsi`]) and the velocity of a no-slip wall
+/// ([`WallNoSlip`]) come from `phys`. [`viscous_velocity`] is the velocity the viscous
+/// term sees.
 /// `si.p` must be the EOS pressure of `si.rho` (as every fluid state is): the mirrored
 /// density is found from it.
 #[inline(always)]
@@ -203,10 +241,12 @@ pub fn mirror<const D: usize>(
         si.p
     );
     let rho = phys.eos.density_from(si.rho, si.p, p);
-    let n = b.normal[w];
-    let v = match b.slip[w] {
-        Slip::Free => si.v - n * (2.0 * (si.v - b.v[w]).dot(&n)),
-        Slip::NoSlip => b.v[w] * 2.0 - si.v,
+    let v = match (b.slip[w], phys.wall_no_slip) {
+        (Slip::NoSlip, WallNoSlip::Full) => b.v[w] * 2.0 - si.v,
+        _ => {
+            let n = b.normal[w];
+            si.v - n * (2.0 * (si.v - b.v[w]).dot(&n))
+        }
     };
     PairState {
         v,
@@ -217,6 +257,48 @@ pub fn mirror<const D: usize>(
             WallPsi::Mirror => si.psi,
             WallPsi::Zero => 0.0,
         },
+    }
+}
+
+/// The largest factor `beta` of the no-slip wall's relative velocity in the viscous term,
+/// `u_i - u_w = beta (u_i - v_w)` ([`viscous_velocity`]): `1 + d_w/d_i` reaches 4 for the
+/// second wall layer seen from the first fluid row (`d_w = 1.5 dx`, `d_i = 0.5 dx`), the
+/// deepest layer that row reaches inside the support at `h = 1.5 dx`; the limit holds the
+/// wall's viscous stiffness there for a particle that comes closer to the surface.
+pub const NO_SLIP_BETA_MAX: Real = 4.0;
+
+/// The velocity boundary particle `w` shows the viscous term and the velocity gradient of
+/// fluid particle `i` (velocity `v_i`, at `xiw = x_i - x_w`), whose flux-term mirror
+/// ([`mirror`]) is `sw`.
+///
+/// A free-slip wall: `sw.v`. A no-slip wall: the linear extension of the fluid's velocity
+/// through the surface, `u_w = v_w - (d_w/d_i) (u_i - v_w)` (Morris, Fox & Zhu 1997), with
+/// `d_w` the wall particle's depth below the surface and `d_i` the fluid particle's height
+/// above it along `n_w`, so that the relative velocity is `beta (u_i - v_w)`,
+/// `beta = min(1 + d_w/d_i, `[`NO_SLIP_BETA_MAX`]`)`, with `wall_no_slip = "viscous"`;
+/// with `"full"` (default) the mirror's `2 v_w - u_i` for every layer (`beta = 2`).
+#[inline(always)]
+pub fn viscous_velocity<const D: usize>(
+    v_i: &Vector<D>,
+    xiw: &Vector<D>,
+    sw: &PairState<D>,
+    b: &Boundary<D>,
+    w: usize,
+    phys: &Physics<D>,
+) -> Vector<D> {
+    match (b.slip[w], phys.wall_no_slip) {
+        (Slip::Free, _) => sw.v,
+        (Slip::NoSlip, WallNoSlip::Full) => sw.v,
+        (Slip::NoSlip, WallNoSlip::Viscous) => {
+            let d_i = xiw.dot(&b.normal[w]) - b.depth[w];
+            // d_w / d_i <= beta_max - 1, written without dividing by a small d_i
+            let ratio = if b.depth[w] < (NO_SLIP_BETA_MAX - 1.0) * d_i {
+                b.depth[w] / d_i
+            } else {
+                NO_SLIP_BETA_MAX - 1.0
+            };
+            b.v[w] - (*v_i - b.v[w]) * ratio
+        }
     }
 }
 
@@ -296,9 +378,11 @@ mod tests {
             h: 0.013,
             dx: 0.01,
             viscosity: 0.0,
+            viscosity_eps_h2: 0.0,
             wall_pressure,
             wall_psi: WallPsi::Mirror,
             wall_balance: WallBalance::Hydrostatic,
+            wall_no_slip: WallNoSlip::Full,
         }
     }
 

@@ -94,6 +94,11 @@ pub struct Case {
     /// Dynamic viscosity of the Morris term (Pa s). Default 0 (off).
     #[serde(default)]
     pub viscosity: Real,
+    /// `eps` of the Morris term's denominator `r^2 + eps h^2` (-). Default 1e-4; SCHEME.md
+    /// section 7 has 0.01, which reads the viscosity 1.25 % low on a lattice at
+    /// `h = 1.5 dx`. See `scheme::viscous_acceleration`.
+    #[serde(default = "d_viscosity_regularisation")]
+    pub viscosity_regularisation: Real,
     /// Limit of the hydrostatic correction of mirrored wall pressures: `"no_tension"`
     /// (default) or `"raise_only"` (SCHEME.md section 6 literally). See `boundary`.
     #[serde(default)]
@@ -107,6 +112,12 @@ pub struct Case {
     /// `boundary::WallBalance`.
     #[serde(default)]
     pub wall_balance: crate::boundary::WallBalance,
+    /// How no-slip walls mirror the velocity: `"full"` (default, `2 v_w - u_i` in every
+    /// term, SCHEME.md section 6) or `"viscous"` (the free-slip mirror in the flux terms,
+    /// the linear extension through the surface in the viscous term). See
+    /// `boundary::WallNoSlip`.
+    #[serde(default)]
+    pub wall_no_slip: crate::boundary::WallNoSlip,
     /// The wall guard: a fluid particle found more than a quarter spacing behind a wall
     /// surface is put back and its approach stopped (default `true`; not in SCHEME.md,
     /// which has no guard). See `simulation::wall_guard`.
@@ -161,6 +172,9 @@ pub struct Case {
     pub body: Vec<body::BodyConfig>,
 }
 
+fn d_viscosity_regularisation() -> Real {
+    crate::scheme::VISCOSITY_REGULARISATION
+}
 fn d_h_over_dx() -> Real {
     1.5
 }
@@ -987,6 +1001,7 @@ fn validate(c: &Case, file: &str) -> Result<(), CaseError> {
         positive("checkpoint_wall_interval", v)?;
     }
     non_negative("viscosity", c.viscosity)?;
+    positive("viscosity_regularisation", c.viscosity_regularisation)?;
     c.scheme.check().or_else(|(k, reason)| err(&k, reason))?;
     positive("limits.max_speed_over_c0", c.limits.max_speed_over_c0)?;
     positive("limits.min_dt_ratio", c.limits.min_dt_ratio)?;

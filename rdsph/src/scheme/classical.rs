@@ -15,7 +15,7 @@
 //! [`crate::boundary`], with the same pair function.
 
 use super::{viscous_acceleration, ForceSums, Physics, Rate};
-use crate::boundary::{mirror, PairState};
+use crate::boundary::{mirror, viscous_velocity, PairState};
 use crate::math::{Lane, Lanes, Lanes32, Real, Scalar, Vector, LANES, LANES32};
 use crate::pairloop::{Interaction, Pair, Precision};
 use crate::particles::{Boundary, Fluid};
@@ -62,7 +62,9 @@ impl Default for Params {
 }
 
 /// Pair terms of the classical scheme for `i` with neighbour state `sj` (fluid or mirrored
-/// wall): returns `(du_i/dt, drho_i/dt)` contributions (m/s^2, kg/m^3/s). Written once for
+/// wall; `v_j` the velocity its viscous term sees, `sj.v` but at a no-slip wall, see
+/// [`crate::boundary::viscous_velocity`]): returns `(du_i/dt, drho_i/dt)` contributions
+/// (m/s^2, kg/m^3/s). Written once for
 /// one pair (`T = Real`) and for [`LANES`] pairs at once (`T = Lanes`), with the same
 /// operations in the same order.
 ///
@@ -71,6 +73,7 @@ impl Default for Params {
 pub fn pair_terms<const D: usize, T: Scalar>(
     si: &PairState<D, T>,
     sj: &PairState<D, T>,
+    v_j: &Vector<D, T>,
     pair: &Pair<D, T>,
     par: &Params,
     phys: &Physics<D>,
@@ -109,7 +112,7 @@ pub fn pair_terms<const D: usize, T: Scalar>(
     let coef = (T::splat(-2.0 * par.alpha * c0) * mu).mul_add(inv_rsum, (si.p + sj.p) * inv_rr);
     let mut acc = pair.grad * (-sj.m * coef);
     if phys.viscosity > 0.0 {
-        acc += viscous_acceleration(si, sj, pair, phys);
+        acc += viscous_acceleration(si, sj, v_j, pair, phys);
     }
     (acc, drho)
 }
@@ -156,7 +159,7 @@ impl<const D: usize> Forces<'_, D> {
         sums: &mut ForceSums<D>,
     ) {
         let sj = PairState::of_fluids(self.fluid, js, false);
-        let (a, d) = pair_terms::<D, T>(si, &sj, pair, &self.params, self.phys);
+        let (a, d) = pair_terms::<D, T>(si, &sj, &sj.v, pair, &self.params, self.phys);
         sums.add_fluid_lanes(a, d, n);
     }
 }
@@ -186,7 +189,7 @@ impl<const D: usize> Interaction<D> for Forces<'_, D> {
     #[inline(always)]
     fn fluid(&self, _i: usize, j: usize, pair: &Pair<D>, acc: &mut Sums<D>) {
         let sj = PairState::of_fluid(self.fluid, j);
-        let (a, d) = pair_terms(&acc.si, &sj, pair, &self.params, self.phys);
+        let (a, d) = pair_terms(&acc.si, &sj, &sj.v, pair, &self.params, self.phys);
         acc.sums.add_fluid(a, d);
     }
     const LANES: bool = true;
@@ -227,7 +230,8 @@ impl<const D: usize> Interaction<D> for Forces<'_, D> {
     #[inline(always)]
     fn wall(&self, _i: usize, w: usize, pair: &Pair<D>, acc: &mut Sums<D>) {
         let sw = mirror(&acc.si, &pair.xij, self.boundary, w, self.phys);
-        let (a, d) = pair_terms(&acc.si, &sw, pair, &self.params, self.phys);
+        let vw = viscous_velocity(&acc.si.v, &pair.xij, &sw, self.boundary, w, self.phys);
+        let (a, d) = pair_terms(&acc.si, &sw, &vw, pair, &self.params, self.phys);
         acc.sums.add_wall(a, d);
     }
     fn finish(&self, _i: usize, acc: &Sums<D>) -> Rate<D> {
@@ -379,7 +383,7 @@ mod tests {
                     ..Params::default()
                 },
             );
-            let (a, d) = pair_terms(&si, &sj, &pair, &params, &phys);
+            let (a, d) = pair_terms(&si, &sj, &sj.v, &pair, &params, &phys);
             for k in 0..7 {
                 assert_eq!(
                     (a[0].get(k), a[1].get(k), d.get(k)),

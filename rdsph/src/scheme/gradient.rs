@@ -14,7 +14,7 @@
 //! `rcond >= MIN_RCOND`.
 
 use super::Physics;
-use crate::boundary::{mirror, PairState};
+use crate::boundary::{mirror, viscous_velocity, PairState};
 use crate::math::{Lane, Lanes, Matrix, Partials, Real, Scalar, Stored, Vector, LANES};
 use crate::pairloop::{Interaction, Pair};
 use crate::particles::{Boundary, Fluid};
@@ -460,7 +460,9 @@ impl<const D: usize, O: From<Gradients<D>> + Send> Interaction<D> for GradientSw
     }
     #[inline(always)]
     fn wall(&self, _i: usize, w: usize, pair: &Pair<D>, acc: &mut GradAcc<D>) {
-        let sw = mirror(&acc.si, &pair.xij, self.boundary, w, self.phys);
+        // the velocity gradient sees a no-slip wall's no-slip velocity, the physical field
+        let mut sw = mirror(&acc.si, &pair.xij, self.boundary, w, self.phys);
+        sw.v = viscous_velocity(&acc.si.v, &pair.xij, &sw, self.boundary, w, self.phys);
         acc.add_wall(&pair_factors(&acc.si, &sw, pair));
     }
     // kept out of line: inlined into the pair loop, it makes the whole sweep about 13 %

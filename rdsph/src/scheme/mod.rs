@@ -187,28 +187,48 @@ pub struct Physics<const D: usize> {
     pub dx: Real,
     /// Dynamic viscosity `mu` (Pa s) of the Morris term; 0 switches it off.
     pub viscosity: Real,
+    /// `eps h^2` (m^2) of the Morris term's denominator `r^2 + eps h^2`
+    /// ([`VISCOSITY_REGULARISATION`]).
+    pub viscosity_eps_h2: Real,
     /// Limit of the hydrostatic correction of mirrored wall pressures.
     pub wall_pressure: crate::boundary::WallPressure,
     /// What mirrored wall states carry of `psi`.
     pub wall_psi: crate::boundary::WallPsi,
     /// Whether the Riemann schemes' wall pairs are balanced for the hydrostatic head.
     pub wall_balance: crate::boundary::WallBalance,
+    /// How no-slip walls mirror the velocity.
+    pub wall_no_slip: crate::boundary::WallNoSlip,
 }
+
+/// The default `eps` of the Morris term's denominator `r^2 + eps h^2`.
+///
+/// SCHEME.md section 7 (after Morris et al. 1997) has `eps = 0.01`. The term only keeps the
+/// pair function finite at `r = 0`, where every kernel of rdsph already has
+/// `x_ij . grad W / r^2 = W'(r)/r` finite, and it costs accuracy: on a square lattice at
+/// `h = 1.5 dx` the operator applied to `u = y^2` gives 0.985 of the exact Laplacian with
+/// 0.01 (1.25 % from the regulariser, 0.26 % the lattice sum) and 0.997 with 1e-4, so a
+/// steady Poiseuille flow comes out 1.5 % too fast at every resolution
+/// (`poiseuille::poiseuille_flow_converges`, docs/validation.md). `1e-4` keeps a pair at
+/// `r = 0.1 h` within 1 % of the unregularised term.
+pub const VISCOSITY_REGULARISATION: Real = 1e-4;
 
 /// Morris et al. (1997) laminar viscosity with the particles' physical velocities
 /// (SCHEME.md section 7):
-/// `sum_j m_j (mu_i + mu_j)/(rho_i rho_j) (x_ij . grad_i W_ij)/(r^2 + 0.01 h^2) (u_i - u_j)`.
+/// `sum_j m_j (mu_i + mu_j)/(rho_i rho_j) (x_ij . grad_i W_ij)/(r^2 + eps h^2) (u_i - u_j)`
+/// (`eps` = [`VISCOSITY_REGULARISATION`] by default, `Physics::viscosity_eps_h2`),
+/// with `u_j = v_j`: the neighbour's velocity, or a wall's [`crate::boundary::viscous_velocity`].
 #[inline(always)]
 pub fn viscous_acceleration<const D: usize, T: Scalar>(
     si: &PairState<D, T>,
     sj: &PairState<D, T>,
+    v_j: &Vector<D, T>,
     pair: &Pair<D, T>,
     phys: &Physics<D>,
 ) -> Vector<D, T> {
     let xdotgrad = pair.dw * pair.r * pair.r;
     let coef = sj.m * T::splat(2.0) * T::splat(phys.viscosity) / (si.rho * sj.rho) * xdotgrad
-        / (pair.r * pair.r + T::splat(0.01 * phys.h * phys.h));
-    (si.v - sj.v) * coef
+        / (pair.r * pair.r + T::splat(phys.viscosity_eps_h2));
+    (si.v - *v_j) * coef
 }
 
 /// Which scheme a case runs.
@@ -575,9 +595,13 @@ pub(crate) mod lanes_check {
                 h: self.kernel.h(),
                 dx: 0.01,
                 viscosity,
+                viscosity_eps_h2: super::VISCOSITY_REGULARISATION
+                    * self.kernel.h()
+                    * self.kernel.h(),
                 wall_pressure: WallPressure::NoTension,
                 wall_psi: Default::default(),
                 wall_balance: Default::default(),
+                wall_no_slip: Default::default(),
             }
         }
     }

@@ -27,7 +27,7 @@ use super::gradient::{Dyad, SlopeField, Slopes};
 use super::muscl::{reconstruct, reconstruct_along};
 use super::riemann::{intermediate_velocity_with, star_with, Beta, Side};
 use super::{viscous_acceleration, ForceSums, Physics, Rate};
-use crate::boundary::{mirror, PairState, WallBalance};
+use crate::boundary::{mirror, viscous_velocity, PairState, WallBalance};
 use crate::eos::Tait;
 use crate::math::{Lane, Lanes, Lanes32, Real, Scalar, Stored, Vector, LANES, LANES32};
 use crate::pairloop::Precision;
@@ -175,8 +175,9 @@ pub struct PairTerms<const D: usize, T = Real> {
 }
 
 /// Pair terms of the R-div(u) scheme for particle `i` (state `si`) and neighbour `sj` (a
-/// fluid particle or a mirrored wall state) with Riemann states `l`, `r` along `e` (unit
-/// vector from `i` to `j`), SCHEME.md section 4:
+/// fluid particle or a mirrored wall state; `v_j` the velocity its viscous term sees, `sj.v`
+/// but at a no-slip wall, see [`crate::boundary::viscous_velocity`]) with Riemann states
+/// `l`, `r` along `e` (unit vector from `i` to `j`), SCHEME.md section 4:
 ///
 /// ```text
 /// acc = -(2/rho_i) V_j P* grad_i W_ij  -  [(1/rho_i) V_j (psi_i + psi_j) grad_i W_ij]
@@ -192,6 +193,7 @@ pub struct PairTerms<const D: usize, T = Real> {
 pub fn pair_terms<const D: usize, T: Scalar>(
     si: &PairState<D, T>,
     sj: &PairState<D, T>,
+    v_j: &Vector<D, T>,
     l: &Side<T>,
     r: &Side<T>,
     dp_eq: T,
@@ -220,7 +222,7 @@ pub fn pair_terms<const D: usize, T: Scalar>(
     // -(V_j / rho_i) coef grad_i W_ij
     let mut acc = pair.grad * (-sj.m * coef * inv_rr);
     if phys.viscosity > 0.0 {
-        acc += viscous_acceleration(si, sj, pair, phys);
+        acc += viscous_acceleration(si, sj, v_j, pair, phys);
     }
     PairTerms {
         acc,
@@ -251,10 +253,12 @@ pub struct Forces<'a, const D: usize, S = Real> {
 impl<const D: usize, S: Stored> Forces<'_, D, S> {
     /// The pair terms of one pair with its Riemann sides.
     #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
     fn terms(
         &self,
         si: &PairState<D>,
         sj: &PairState<D>,
+        v_j: &Vector<D>,
         sides: (Side, Side),
         dp_eq: Real,
         e: &Vector<D>,
@@ -263,6 +267,7 @@ impl<const D: usize, S: Stored> Forces<'_, D, S> {
         pair_terms(
             si,
             sj,
+            v_j,
             &sides.0,
             &sides.1,
             dp_eq,
@@ -308,6 +313,7 @@ impl<const D: usize, S: Stored> Forces<'_, D, S> {
         pair_terms(
             si,
             &sj,
+            &sj.v,
             &sides.0,
             &sides.1,
             dp_eq,
@@ -367,7 +373,7 @@ impl<const D: usize, S: Stored> Interaction<D> for Forces<'_, D, S> {
                 (first_order_sides(&si, &sj, &e), dp_eq, e)
             }
         };
-        let t = self.terms(&si, &sj, sides, dp_eq, &e, pair);
+        let t = self.terms(&si, &sj, &sj.v, sides, dp_eq, &e, pair);
         acc.sums.add_fluid(t.acc, t.div);
     }
     const LANES: bool = true;
@@ -422,7 +428,16 @@ impl<const D: usize, S: Stored> Interaction<D> for Forces<'_, D, S> {
             WallBalance::Hydrostatic => sw.p - si.p,
             WallBalance::None => 0.0,
         };
-        let t = self.terms(&si, &sw, first_order_sides(&si, &sw, &e), dp_eq, &e, pair);
+        let vw = viscous_velocity(&si.v, &pair.xij, &sw, self.boundary, w, self.phys);
+        let t = self.terms(
+            &si,
+            &sw,
+            &vw,
+            first_order_sides(&si, &sw, &e),
+            dp_eq,
+            &e,
+            pair,
+        );
         acc.sums.add_wall(t.acc, t.div);
     }
     fn finish(&self, i: usize, acc: &Sums<D>) -> Rate<D> {
@@ -463,9 +478,11 @@ mod tests {
             h: 0.013,
             dx: 0.01,
             viscosity,
+            viscosity_eps_h2: crate::scheme::VISCOSITY_REGULARISATION * 0.013 * 0.013,
             wall_pressure: Default::default(),
             wall_psi: Default::default(),
             wall_balance: Default::default(),
+            wall_no_slip: Default::default(),
         }
     }
 
@@ -507,7 +524,7 @@ mod tests {
         let x_ji = -pair.xij;
         let (ga, gb) = (Slopes::of(ga), Slopes::of(gb));
         let ((l, r), e) = muscl_sides(sa, sb, &ga, &gb, &x_ji, pair.r, &phys.eos);
-        let t = pair_terms(sa, sb, &l, &r, 0.0, &e, pair, beta, true, phys);
+        let t = pair_terms(sa, sb, &sb.v, &l, &r, 0.0, &e, pair, beta, true, phys);
         (star(&l, &r, phys.eos.c0, beta), t)
     }
 
@@ -558,7 +575,19 @@ mod tests {
         let pair = pair_of(&xi, &xj, ph.h);
         let e = -pair.xij / pair.r;
         let (l, r) = first_order_sides(&s, &s, &e);
-        let t = pair_terms(&s, &s, &l, &r, 0.0, &e, &pair, Beta::Acoustic, true, &ph);
+        let t = pair_terms(
+            &s,
+            &s,
+            &s.v,
+            &l,
+            &r,
+            0.0,
+            &e,
+            &pair,
+            Beta::Acoustic,
+            true,
+            &ph,
+        );
         assert!(t.div.abs() < 1e-12 && t.acc.norm() < 1e-12, "{t:?}");
     }
 
@@ -575,6 +604,7 @@ mod tests {
         let t = pair_terms(
             &si,
             &sj,
+            &sj.v,
             &l,
             &r,
             0.0,

@@ -125,9 +125,11 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
             h,
             dx: case.dx(),
             viscosity: case.viscosity,
+            viscosity_eps_h2: case.viscosity_regularisation * h * h,
             wall_pressure: case.wall_pressure,
             wall_psi: case.wall_psi,
             wall_balance: case.wall_balance,
+            wall_no_slip: case.wall_no_slip,
         };
         let scheme = Scheme::of(&case.scheme);
         let kernel = K::new(h);

@@ -218,9 +218,16 @@ impl CavityRun {
 
 /// Runs `cases/cavity.toml` with `scheme` at `L/dx = resolution` to `end_time` (s).
 fn run(scheme: &str, resolution: u32, end_time: Real) -> CavityRun {
+    run_with(scheme, resolution, end_time, &[])
+}
+
+/// [`run`] with further overrides `set`.
+fn run_with(scheme: &str, resolution: u32, end_time: Real, set: &[&str]) -> CavityRun {
     let res = format!("resolution={resolution}");
     let kind = format!("scheme.kind={scheme}");
-    let case = common::case("cavity.toml", &[&res, &kind]);
+    let mut all = vec![res.as_str(), kind.as_str()];
+    all.extend_from_slice(set);
+    let case = common::case("cavity.toml", &all);
     let g = ghia();
     let start = Instant::now();
     let mut sim = Sim::new(&case, "cavity.toml").unwrap();
@@ -542,5 +549,16 @@ fn lid_and_bed_balance_the_couette_shear() {
                 "{name}: acc ({ax}, {ay}) at y = {y}"
             );
         }
+    }
+}
+
+/// The cavity with `wall_no_slip = "viscous"` (the free-slip mirror in the flux terms, the
+/// linear extension in the viscous term) at L/dx = 30, for docs/validation.md: printed,
+/// not asserted (`--ignored --nocapture`).
+#[test]
+#[ignore = "report: the cavity with wall_no_slip = viscous"]
+fn cavity_with_the_viscous_no_slip_mirror() {
+    for scheme in ["classical", "rdivu"] {
+        run_with(scheme, 30, 15.0, &["wall_no_slip=viscous"]);
     }
 }

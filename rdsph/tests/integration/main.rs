@@ -19,6 +19,7 @@ mod open_boundary;
 mod outputs;
 mod patch;
 mod periodic;
+mod poiseuille;
 mod riemann_conservation;
 mod soak;
 mod taylor_green;

@@ -6,6 +6,10 @@
 //!   and the water near it compresses;
 //! - `wall_psi = "mirror"`: a uniform `psi` next to a wall exerts no force, as inside the
 //!   fluid; with `"zero"` it pushes the first rows off the wall;
+//! - `wall_no_slip`: with `"viscous"` a lid whose velocity jumps to zero at fixed corner
+//!   columns is no mass source for water at rest, and the corner layout runs; with the
+//!   default `"full"` (SCHEME.md) the lid's tangential velocity enters continuity at its
+//!   ends;
 //! - `wall_guard = true`: a particle driven into the bed is put back; without the guard it
 //!   stays behind the wall surface. When it is put back from a body, the body takes the
 //!   momentum it lost.
@@ -206,4 +210,67 @@ density = 500.0
         err < 1e-10 * p0.norm().max(1.0),
         "momentum changed by {err}"
     );
+}
+
+/// The cavity (cases/cavity.toml, L/dx = 30) with the corner columns fixed, the lid only
+/// over `0 < x < 1`, so that the wall velocity jumps from `U` to 0 at the top corners.
+fn corner_cavity(set: &[&str]) -> (Sim, rdsph::case::Case) {
+    let mut s = vec![
+        "wall.0.box={ min = [0.0, 0.0], max = [1.0, 1.2] }",
+        "wall.1.box={ min = [0.0, 0.0], max = [1.0, 1.0] }",
+    ];
+    s.extend_from_slice(set);
+    let case = common::case("cavity.toml", &s);
+    (Sim::new(&case, "cavity.toml").unwrap(), case)
+}
+
+/// Water at rest under the lid: with `wall_no_slip = "viscous"` the flux terms see only the
+/// lid's normal motion, none, and every particle's `drho/dt` is zero to the last bit, for
+/// both schemes. With `"full"` (default, SCHEME.md section 6) they see `2 U` along the lid,
+/// which the lid's ends turn into a source of order `rho0 U / dx` at the top corners
+/// (measured 0.22). With `"viscous"` the corner layout then runs to `t = 2 s` and no
+/// particle centre gets beyond the first wall layer (`dx/2`), where with `"full"` both
+/// schemes throw a particle out through the lid within 1.1 s (docs/validation.md).
+#[test]
+fn a_lid_meeting_fixed_corner_columns_is_no_mass_source() {
+    for scheme in ["classical", "rdivu"] {
+        let kind = format!("scheme.kind={scheme}");
+        let mut source = [0.0; 2];
+        for (k, mode) in ["viscous", "full"].iter().enumerate() {
+            let m = format!("wall_no_slip={mode}");
+            let (sim, case) = corner_cavity(&[&kind, &m]);
+            let scale = case.rho0 * 1.0 / sim.phys().dx;
+            source[k] = sim
+                .rates()
+                .iter()
+                .map(|r| r.drho.abs())
+                .fold(0.0, Real::max)
+                / scale;
+            println!(
+                "{scheme}, wall_no_slip = {mode}: max |drho/dt| {:.3e} rho0 U / dx",
+                source[k]
+            );
+        }
+        assert_eq!(source[0], 0.0, "{scheme}: the lid is a mass source");
+        assert!(source[1] > 0.1, "{scheme}: {:.3e}", source[1]);
+        let (mut sim, _) = corner_cavity(&[&kind, "wall_no_slip=viscous"]);
+        sim.advance_to(2.0)
+            .unwrap_or_else(|e| panic!("{scheme}: {e}"));
+        let dx = sim.phys().dx;
+        let escape = sim
+            .fluid()
+            .x
+            .iter()
+            .map(|x| (0..2).map(|a| (-x[a]).max(x[a] - 1.0)).fold(0.0, Real::max))
+            .fold(0.0, Real::max);
+        println!(
+            "{scheme}: corner layout to t = 2 s, escape {:.3} dx",
+            escape / dx
+        );
+        assert!(
+            escape < 0.5 * dx,
+            "{scheme}: a particle {:.2} dx outside",
+            escape / dx
+        );
+    }
 }
