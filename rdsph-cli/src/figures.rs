@@ -33,6 +33,13 @@ pub const SLOSHING_CASE: &str = include_str!("../../cases/sloshing.toml");
 /// The built-in elliptical drop (Monaghan 1994), 5,000 particles.
 pub const ELLIPTICAL_DROP_CASE: &str = include_str!("../../cases/elliptical_drop.toml");
 
+/// The built-in dam break on a dry bed and Martin & Moyce's surge-front measurements.
+pub const DAMBREAK_CASE: &str = include_str!("../../cases/dambreak.toml");
+const MARTIN_MOYCE_1952: &str = include_str!("../../data/martin_moyce_1952.csv");
+
+/// The built-in still-water tank.
+pub const HYDROSTATIC_CASE: &str = include_str!("../../cases/hydrostatic.toml");
+
 /// The schemes compared in every figure, R-div(u) first.
 pub const SCHEMES: [&str; 2] = ["rdivu", "classical"];
 
@@ -296,7 +303,8 @@ fn slope(points: &[(f64, f64)]) -> f64 {
 
 /// `rdsph figures taylor_green`: the kinetic energy of the Taylor-Green vortex against the
 /// exact decay `exp(-16 pi^2 nu t)`, R-div(u) and classical SPH, and each scheme's
-/// effective viscosity (the fitted decay rate over `[0.1 s, end]`, over `16 pi^2`).
+/// effective viscosity (the fitted decay rate over `[0.1, 0.5] s`, the window of
+/// `taylor_green::taylor_green_decays_at_the_physical_rate`, over `16 pi^2`).
 pub fn taylor_green(
     out: &Path,
     set: &[String],
@@ -309,7 +317,9 @@ pub fn taylor_green(
     let nu = case.viscosity / case.rho0;
     let res = case.reference_length.unwrap_or(1.0) / case.dx();
     let length = case.domain.max[0] - case.domain.min[0];
-    let k2 = (2.0 * std::f64::consts::PI / length).powi(2);
+    // |k|^2 of the vortex array, (2 pi/L)^2 along each axis: the velocity decays as
+    // exp(-nu |k|^2 t), the kinetic energy as exp(-2 nu |k|^2 t) = exp(-16 pi^2 nu t)
+    let k2 = 2.0 * (2.0 * std::f64::consts::PI / length).powi(2);
     let dirs = run_schemes(
         TAYLOR_GREEN_CASE,
         FILE,
@@ -336,13 +346,13 @@ pub fn taylor_green(
         }
         let logs: Vec<(f64, f64)> = pts
             .iter()
-            .filter(|p| p.0 >= 0.1 && p.1 > 0.0)
+            .filter(|p| p.0 >= 0.1 && p.0 <= 0.5 + 1e-9 && p.1 > 0.0)
             .map(|p| (p.0, p.1.ln()))
             .collect();
         let nu_eff = -slope(&logs) / (2.0 * k2);
         let _ = writeln!(
             s,
-            "{scheme}: effective viscosity {nu_eff:.5} m^2/s = {:.3} nu (fit of ln E over t >= 0.1 s)",
+            "{scheme}: effective viscosity {nu_eff:.5} m^2/s = {:.3} nu (fit of ln E over t in [0.1, 0.5] s)",
             nu_eff / nu
         );
         series.push(Series {
@@ -709,27 +719,296 @@ pub fn sloshing(out: &Path, set: &[String], threads: Option<usize>, overwrite: b
     Ok(())
 }
 
+/// `series` at `t`, linear between its points; the end values outside.
+fn at(series: &[(f64, f64)], t: f64) -> f64 {
+    let k = series.partition_point(|p| p.0 < t);
+    match k {
+        0 => series.first().map_or(f64::NAN, |p| p.1),
+        k if k == series.len() => series[k - 1].1,
+        k => {
+            let (a, b) = (series[k - 1], series[k]);
+            a.1 + (t - a.0) / (b.0 - a.0).max(1e-300) * (b.1 - a.1)
+        }
+    }
+}
+
+/// `rdsph figures dambreak`: the surge front of the dam break on a dry bed
+/// (`cases/dambreak.toml`, column `a = 1 m` wide and `2a` high) with R-div(u) and classical
+/// SPH against Martin & Moyce (1952), up to `T = t sqrt(2g/a) = 3`, into `out`:
+///
+/// - `front.png` / `front.csv` (`scheme,t_star,z`): `Z = x_front/a` of every snapshot (the
+///   largest `x` of the fluid particles, snapshots every 0.01 s unless `--set` says
+///   otherwise), the measurements and Ritter's shallow-water front `Z = 1 + 2T`;
+/// - `summary.txt`: for each scheme the time shift `dT` that best fits the measurements with
+///   `T in [0.8, 2.6]` and the RMS relative deviation after it, as
+///   `dambreak::surge_front_matches_martin_moyce` computes them (also printed).
+pub fn dambreak(out: &Path, set: &[String], threads: Option<usize>, overwrite: bool) -> Result<()> {
+    const FILE: &str = "cases/dambreak.toml";
+    const A: f64 = 1.0;
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let case = rdsph::case::parse(DAMBREAK_CASE, FILE, "dambreak", set)?;
+    let g = case.gravity_vec().iter().map(|v| v * v).sum::<f64>().sqrt();
+    let ts = (2.0 * g / A).sqrt();
+    // to T = 3, before the front reaches the far wall (Z = 4); the user's --set comes last
+    let mut s = vec![
+        format!("end_time={}", 3.0 / ts),
+        "output_interval=0.01".to_string(),
+    ];
+    s.extend_from_slice(set);
+    let case = rdsph::case::parse(DAMBREAK_CASE, FILE, "dambreak", &s)?;
+    let dirs = run_schemes(DAMBREAK_CASE, FILE, "dambreak", out, &s, threads, overwrite)?;
+    let measured: Vec<(f64, f64)> = MARTIN_MOYCE_1952
+        .lines()
+        .filter(|l| !l.starts_with('#') && !l.starts_with('T'))
+        .filter_map(|l| {
+            let mut it = l.split(',').map(|v| v.trim().parse::<f64>());
+            Some((it.next()?.ok()?, it.next()?.ok()?))
+        })
+        .collect();
+    let fit: Vec<(f64, f64)> = measured
+        .iter()
+        .copied()
+        .filter(|p| p.0 >= 0.8 && p.0 <= 2.6)
+        .collect();
+    let mut curves = vec![
+        plot::Curve {
+            name: "Martin & Moyce (1952)".into(),
+            points: measured
+                .iter()
+                .copied()
+                .filter(|p| p.0 <= case.end_time * ts + 0.5)
+                .collect(),
+            colour: 0,
+            stroke: plot::Stroke::Points,
+        },
+        plot::Curve {
+            name: "shallow water, Z = 1 + 2T".into(),
+            points: vec![(0.0, 1.0), (1.5, 4.0)],
+            colour: 0,
+            stroke: plot::Stroke::Dashed,
+        },
+    ];
+    let mut csv = String::from("scheme,t_star,z\n");
+    let mut summary = format!(
+        "dam break on a dry bed, a/dx = {:.0}; surge front against Martin & Moyce (1952)\n",
+        A / case.dx()
+    );
+    for (c, (dir, scheme)) in dirs.iter().zip(SCHEMES).enumerate() {
+        let mut front = Vec::new();
+        for (t, _) in rdsph::io::list_snapshots(dir).map_err(|e| anyhow!(e))? {
+            let (_, snap) = snapshot_at(dir, Some(t))?;
+            let z = fluid_xy(&snap).iter().map(|p| p.0).fold(f64::MIN, f64::max) / A;
+            let _ = writeln!(csv, "{scheme},{},{z}", t * ts);
+            front.push((t * ts, z));
+        }
+        // Z_sim(T - dT) ~ Z_exp(T): the gate of the experiment delays its time origin
+        let rms = |dt: f64| {
+            (fit.iter()
+                .map(|p| ((at(&front, p.0 - dt) - p.1) / p.1).powi(2))
+                .sum::<f64>()
+                / fit.len().max(1) as f64)
+                .sqrt()
+        };
+        let (dt, best) = (-100..=100)
+            .map(|k| k as f64 * 0.005)
+            .map(|dt| (dt, rms(dt)))
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .unwrap_or((0.0, f64::NAN));
+        let _ = writeln!(
+            summary,
+            "{scheme}: best time shift dT = {dt:.3}, RMS deviation after it {:.2} % (unshifted {:.1} %)",
+            100.0 * best,
+            100.0 * rms(0.0)
+        );
+        curves.push(plot::Curve {
+            name: scheme.to_string(),
+            points: front,
+            colour: c + 1,
+            stroke: plot::Stroke::Solid,
+        });
+    }
+    plot::curve_figure(
+        &out.join("front.png"),
+        &curves,
+        &[],
+        "T = t sqrt(2g/a)",
+        "Z = x_front / a",
+        &format!("Dam break, a/dx = {:.0}: surge front", A / case.dx()),
+    )?;
+    std::fs::write(out.join("front.csv"), csv)?;
+    std::fs::write(out.join("summary.txt"), &summary)?;
+    print!("{summary}");
+    println!("figures in {}", out.display());
+    Ok(())
+}
+
+/// `rdsph figures hydrostatic`: still water in the tank of `cases/hydrostatic.toml` (0.5 m
+/// deep) with R-div(u) and classical SPH, into `out`:
+///
+/// - `pressure.png` / `pressure.csv` (`scheme,time,<probe>...`): every probe's pressure as
+///   `p/(rho0 g d) - 1` in %, `d` the probe's depth below the still surface (the figure
+///   draws the bottom probe and the sensor flush in the bed);
+/// - `kinetic_energy.png` / `.csv`: `log10` of the kinetic energy (J/m) from `run.csv`;
+/// - `summary.txt`: each probe's mean over the last fifth of the run, the change of that
+///   mean from the fifth before (a steady state has none), and the mean kinetic energy of
+///   the last fifth (also printed). `--set end_time=20` gives the long-time state.
+pub fn hydrostatic(
+    out: &Path,
+    set: &[String],
+    threads: Option<usize>,
+    overwrite: bool,
+) -> Result<()> {
+    const FILE: &str = "cases/hydrostatic.toml";
+    const SURFACE: f64 = 0.5;
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let case = rdsph::case::parse(HYDROSTATIC_CASE, FILE, "hydrostatic", set)?;
+    let g = case.gravity_vec().iter().map(|v| v * v).sum::<f64>().sqrt();
+    let dirs = run_schemes(
+        HYDROSTATIC_CASE,
+        FILE,
+        "hydrostatic",
+        out,
+        set,
+        threads,
+        overwrite,
+    )?;
+    let names: Vec<&str> = case.probe.iter().map(|p| p.name.as_str()).collect();
+    let scale: Vec<f64> = case
+        .probe
+        .iter()
+        .map(|p| case.rho0 * g * (SURFACE - p.position[1]))
+        .collect();
+    let mut csv = format!("scheme,time,{}\n", names.join(","));
+    let mut ke_csv = String::from("scheme,time,log10_kinetic_energy\n");
+    let (mut pressure, mut energy) = (Vec::new(), Vec::new());
+    let t_end = case.end_time;
+    let (w0, w1) = (0.6 * t_end, 0.8 * t_end);
+    let mut summary = format!(
+        "still water 0.5 m deep, dx = {} m, {} s: each probe's mean p/(rho0 g d) - 1 over \
+         [{}, {}] s, and its change from [{}, {}] s\n",
+        case.dx(),
+        fmt_time(t_end),
+        fmt_time(w1),
+        fmt_time(t_end),
+        fmt_time(w0),
+        fmt_time(w1)
+    );
+    for (c, (dir, scheme)) in dirs.iter().zip(SCHEMES).enumerate() {
+        let path = dir.join("probes.csv");
+        let (header, rows) = read_table(&path, "the probes' pressures")?;
+        let tc = column(&header, "time", &path)?;
+        let cols = names
+            .iter()
+            .map(|n| column(&header, n, &path))
+            .collect::<Result<Vec<_>>>()?;
+        let mut series = vec![Vec::with_capacity(rows.len()); names.len()];
+        for r in &rows {
+            let _ = write!(csv, "{scheme},{}", r[tc]);
+            for (k, &pc) in cols.iter().enumerate() {
+                let e = 100.0 * (r[pc] / scale[k] - 1.0);
+                let _ = write!(csv, ",{e}");
+                series[k].push((r[tc], e));
+            }
+            csv.push('\n');
+        }
+        let _ = write!(summary, "{scheme}:");
+        for (k, name) in names.iter().enumerate() {
+            let last = window_mean(&series[k], w1, t_end);
+            let _ = write!(
+                summary,
+                " {name} {last:+.2} % ({:+.2})",
+                last - window_mean(&series[k], w0, w1)
+            );
+        }
+        let path = dir.join("run.csv");
+        let (header, rows) = read_table(&path, "the run's diagnostics")?;
+        let (tc, kc) = (
+            column(&header, "time", &path)?,
+            column(&header, "kinetic_energy", &path)?,
+        );
+        let ke: Vec<(f64, f64)> = rows.iter().map(|r| (r[tc], r[kc])).collect();
+        let _ = writeln!(
+            summary,
+            "; kinetic energy {:.2e} J/m",
+            window_mean(&ke, w1, t_end)
+        );
+        let log: Vec<(f64, f64)> = ke
+            .iter()
+            .filter(|p| p.1 > 0.0)
+            .map(|p| (p.0, p.1.log10()))
+            .collect();
+        for p in &log {
+            let _ = writeln!(ke_csv, "{scheme},{},{}", p.0, p.1);
+        }
+        for (k, probe) in names.iter().enumerate() {
+            if *probe == "bottom" || *probe == "bed" {
+                pressure.push(plot::Curve {
+                    name: format!("{scheme}, {probe}"),
+                    points: series[k].clone(),
+                    colour: c + 1,
+                    stroke: if *probe == "bed" {
+                        plot::Stroke::Dashed
+                    } else {
+                        plot::Stroke::Solid
+                    },
+                });
+            }
+        }
+        energy.push(plot::Curve {
+            name: scheme.to_string(),
+            points: log,
+            colour: c + 1,
+            stroke: plot::Stroke::Solid,
+        });
+    }
+    plot::curve_figure(
+        &out.join("pressure.png"),
+        &pressure,
+        &[(0.0, "rho0 g d".to_string())],
+        "t (s)",
+        "p / (rho0 g d) - 1 (%)",
+        &format!("Still water, dx = {} m: probe pressures", case.dx()),
+    )?;
+    plot::curve_figure(
+        &out.join("kinetic_energy.png"),
+        &energy,
+        &[],
+        "t (s)",
+        "log10 kinetic energy (J/m)",
+        &format!("Still water, dx = {} m: kinetic energy", case.dx()),
+    )?;
+    std::fs::write(out.join("pressure.csv"), csv)?;
+    std::fs::write(out.join("kinetic_energy.csv"), ke_csv)?;
+    std::fs::write(out.join("summary.txt"), &summary)?;
+    print!("{summary}");
+    println!("figures in {}", out.display());
+    Ok(())
+}
+
 /// `(2 sqrt(<x^2>), 2 sqrt(<y^2>))` of a snapshot's fluid particles: the semi-axes of a
 /// uniform ellipse centred on the origin.
 fn moment_semi_axes(s: &rdsph::io::vtk::Snapshot) -> Result<(f64, f64)> {
+    let xy = fluid_xy(s);
+    if xy.is_empty() {
+        return Err(anyhow!("a snapshot without fluid particles"));
+    }
+    let n = xy.len() as f64;
+    let (sx, sy) = xy
+        .iter()
+        .fold((0.0, 0.0), |a, p| (a.0 + p.0 * p.0, a.1 + p.1 * p.1));
+    Ok((2.0 * (sx / n).sqrt(), 2.0 * (sy / n).sqrt()))
+}
+
+/// The positions in the plot plane of a snapshot's fluid particles (`kind` 0).
+fn fluid_xy(s: &rdsph::io::vtk::Snapshot) -> Vec<(f64, f64)> {
     let kind = match s.field("kind") {
         Some(rdsph::io::vtk::Values::U8(k)) => Some(k),
         _ => None,
     };
-    let (mut sx, mut sy, mut n) = (0.0, 0.0, 0.0);
-    for i in 0..s.len() {
-        if kind.is_some_and(|k| k[i] != 0) {
-            continue;
-        }
-        let (x, y) = (s.points[3 * i] as f64, s.points[3 * i + 1] as f64);
-        sx += x * x;
-        sy += y * y;
-        n += 1.0;
-    }
-    if n == 0.0 {
-        return Err(anyhow!("a snapshot without fluid particles"));
-    }
-    Ok((2.0 * (sx / n).sqrt(), 2.0 * (sy / n).sqrt()))
+    (0..s.len())
+        .filter(|&i| kind.is_none_or(|k| k[i] == 0))
+        .map(|i| (s.points[3 * i] as f64, s.points[3 * i + 1] as f64))
+        .collect()
 }
 
 /// `rdsph figures elliptical_drop`: the drop of `cases/elliptical_drop.toml` (with the

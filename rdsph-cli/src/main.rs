@@ -67,7 +67,9 @@ struct FiguresArgs {
     /// `poiseuille` (the Poiseuille flow's velocity profiles against the series) or
     /// `dambreak_impact` (the wall pressure of a dam break against Buchner's measurements) or
     /// `sloshing` (a standing wave's wall pressure against linear theory) or
-    /// `elliptical_drop` (the semi-axes against the exact ODE, and the pressure).
+    /// `elliptical_drop` (the semi-axes against the exact ODE, and the pressure) or
+    /// `dambreak` (the surge front against Martin & Moyce) or `hydrostatic` (still water's
+    /// probe pressures and kinetic energy).
     which: String,
     /// Output folder (created if needed); the runs go to its subfolders `rdivu` and
     /// `classical`.
@@ -239,12 +241,16 @@ fn main() {
                 figures::dambreak_impact(&a.out, &a.set, a.threads, a.overwrite).map(|_| 0)
             }
             "sloshing" => figures::sloshing(&a.out, &a.set, a.threads, a.overwrite).map(|_| 0),
+            "dambreak" => figures::dambreak(&a.out, &a.set, a.threads, a.overwrite).map(|_| 0),
+            "hydrostatic" => {
+                figures::hydrostatic(&a.out, &a.set, a.threads, a.overwrite).map(|_| 0)
+            }
             "elliptical_drop" => {
                 figures::elliptical_drop(&a.out, &a.set, a.threads, a.overwrite).map(|_| 0)
             }
             other => Err(anyhow!(
                 "unknown figure set `{other}`: available: patch, wedge, taylor_green, \
-                 poiseuille, dambreak_impact, sloshing, elliptical_drop"
+                 poiseuille, dambreak_impact, sloshing, elliptical_drop, dambreak, hydrostatic"
             )),
         },
         Command::Bench(a) => bench::run(&a).map(|_| 0),

@@ -701,6 +701,23 @@ fn figures_taylor_green_writes_the_energy_figure_and_effective_viscosities() {
             .and_then(|r| r.parse().ok())
             .unwrap_or_else(|| panic!("{line}"));
         assert!(ratio > 0.1 && ratio < 10.0, "{line}");
+        // the energy falls between 0.1 s and the end as the printed viscosity says,
+        // exp(-16 pi^2 nu_eff dt), within the 10 % that a straight-line fit of a slightly
+        // curved ln E leaves between a chord and a slope
+        let csv = std::fs::read_to_string(out.join("kinetic_energy.csv")).unwrap();
+        let e: Vec<(f64, f64)> = csv
+            .lines()
+            .skip(1)
+            .filter(|l| l.starts_with(&format!("{scheme},")))
+            .map(|l| {
+                let v: Vec<f64> = l.split(',').skip(1).map(|x| x.parse().unwrap()).collect();
+                (v[0], v[1])
+            })
+            .filter(|p| p.0 >= 0.1 - 1e-9)
+            .collect();
+        let ((t0, e0), (t1, e1)) = (e[0], e[e.len() - 1]);
+        let chord = -(e1 / e0).ln() / (t1 - t0) / (16.0 * std::f64::consts::PI.powi(2) * 0.01);
+        assert!((ratio / chord - 1.0).abs() < 0.1, "{line}: chord {chord}");
     }
 }
 
@@ -833,6 +850,84 @@ fn figures_dambreak_impact_writes_the_sensor_histories() {
         assert_eq!(numbers.len(), 7, "{line}");
         assert!(numbers[2] > 0.0 && numbers[2] < 1.0, "{line}");
         assert!(numbers[5] > 0.2 && numbers[5] < 1.0, "{line}");
+    }
+}
+
+/// `rdsph figures dambreak` at a/dx = 25 (1,250 particles): the front figure and its data,
+/// and for each scheme a time shift in the test's range `[0, 0.45]` and an RMS deviation
+/// after it below 5 % (the 3 % of `dambreak::surge_front_matches_martin_moyce` at a/dx = 50
+/// plus the 2 % that a front position known to `dx/a = 0.04` adds at `Z = 2`).
+#[test]
+fn figures_dambreak_writes_the_surge_front_against_martin_moyce() {
+    let tmp = TempDir::new("figdambreakfront");
+    let out = tmp.0.join("fig");
+    let o = rdsph(&[
+        "figures",
+        "dambreak",
+        "--out",
+        out.to_str().unwrap(),
+        "--set",
+        "dx=0.04",
+    ]);
+    assert_success(&o, "rdsph figures dambreak");
+    assert_png(&out.join("front.png"));
+    assert_numeric_csv(&out.join("front.csv"), "scheme,t_star,z", 1);
+    let summary = text(&o.stdout);
+    for scheme in ["rdivu", "classical"] {
+        let line = summary
+            .lines()
+            .find(|l| l.starts_with(&format!("{scheme}: best time shift")))
+            .unwrap_or_else(|| panic!("no {scheme} line:\n{summary}"));
+        let numbers: Vec<f64> = line
+            .split([' ', ','])
+            .filter_map(|w| w.trim_matches(['(', ')']).parse().ok())
+            .collect();
+        // dT, the RMS after the shift, the unshifted RMS
+        assert_eq!(numbers.len(), 3, "{line}");
+        assert!((0.0..=0.45).contains(&numbers[0]), "{line}");
+        assert!(numbers[1] < 5.0, "{line}");
+    }
+}
+
+/// `rdsph figures hydrostatic` over 1 s: both figures and their data, and every probe of
+/// both schemes within 2 % of `rho0 g d` (the bound of `hydrostatic::still_water_stays_hydrostatic`).
+#[test]
+fn figures_hydrostatic_writes_the_probes_and_the_kinetic_energy() {
+    let tmp = TempDir::new("fighydrostatic");
+    let out = tmp.0.join("fig");
+    let o = rdsph(&[
+        "figures",
+        "hydrostatic",
+        "--out",
+        out.to_str().unwrap(),
+        "--set",
+        "end_time=1",
+    ]);
+    assert_success(&o, "rdsph figures hydrostatic");
+    assert_png(&out.join("pressure.png"));
+    assert_png(&out.join("kinetic_energy.png"));
+    assert_numeric_csv(
+        &out.join("pressure.csv"),
+        "scheme,time,bottom,middle,near_wall,bed,side",
+        1,
+    );
+    assert_numeric_csv(
+        &out.join("kinetic_energy.csv"),
+        "scheme,time,log10_kinetic_energy",
+        1,
+    );
+    let summary = text(&o.stdout);
+    for scheme in ["rdivu", "classical"] {
+        let line = summary
+            .lines()
+            .find(|l| l.starts_with(&format!("{scheme}:")))
+            .unwrap_or_else(|| panic!("no {scheme} line:\n{summary}"));
+        let means: Vec<f64> = line
+            .split(" % ")
+            .filter_map(|w| w.rsplit(' ').next().and_then(|v| v.parse().ok()))
+            .collect();
+        assert_eq!(means.len(), 5, "{line}");
+        assert!(means.iter().all(|m: &f64| m.abs() < 2.0), "{line}");
     }
 }
 

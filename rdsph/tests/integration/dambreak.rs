@@ -51,12 +51,14 @@ fn surge_front_matches_martin_moyce_in_mixed_precision() {
     surge_front(&["scheme.classical.precision=mixed"]);
 }
 
-fn surge_front(overrides: &[&str]) {
+/// The front `Z = x_front/a` of `cases/dambreak.toml` (with `overrides`) at 150 instants up
+/// to `T = 3`, with `(0, 0.99)` first; asserts that no particle crosses a wall or is lost.
+fn computed_front(overrides: &[&str]) -> Vec<(f64, f64)> {
     let case = common::case("dambreak.toml", overrides);
     let a: f64 = 1.0; // column width (m)
-    let g = 9.81;
-    let tscale = (2.0 * g / a).sqrt(); // T = t sqrt(2g/a)
+    let tscale = (2.0 * 9.81 / a).sqrt(); // T = t sqrt(2g/a)
     let mut sim = Simulation::<2, WendlandC2<2>>::new(&case, "dambreak.toml").unwrap();
+    let n0 = sim.fluid().len();
     let t_end = 3.0 / tscale;
     let mut front = vec![(0.0, 0.99)];
     let n = 150;
@@ -74,29 +76,47 @@ fn surge_front(overrides: &[&str]) {
         }
     }
     // the particles' masses never change: the count is the mass check
-    assert_eq!(sim.fluid().len(), 5000, "no particle may be lost");
-    let data: Vec<(f64, f64)> = martin_moyce()
+    assert_eq!(sim.fluid().len(), n0, "no particle may be lost");
+    front
+}
+
+/// The measured points with `T in [0.8, 2.6]`, before the front reaches the far wall.
+fn fitted_data() -> Vec<(f64, f64)> {
+    martin_moyce()
         .into_iter()
         .filter(|p| p.0 >= 0.8 && p.0 <= 2.6)
-        .collect();
-    assert!(data.len() >= 4);
-    // 1. best time shift: Z_sim(T - dT) ~ Z_exp(T)
-    let rms = |dt: f64| {
-        (data
-            .iter()
-            .map(|p| ((common::interp(&front, p.0 - dt) - p.1) / p.1).powi(2))
-            .sum::<f64>()
-            / data.len() as f64)
-            .sqrt()
-    };
-    let (best_dt, best_rms) = (-100..=100)
+        .collect()
+}
+
+/// The RMS relative deviation of `front` from the measurements with the computation
+/// shifted by `dt`, `Z_sim(T - dT) ~ Z_exp(T)`.
+fn shifted_rms(front: &[(f64, f64)], dt: f64) -> f64 {
+    let data = fitted_data();
+    (data
+        .iter()
+        .map(|p| ((common::interp(front, p.0 - dt) - p.1) / p.1).powi(2))
+        .sum::<f64>()
+        / data.len() as f64)
+        .sqrt()
+}
+
+/// The best time shift in `[-0.5, 0.5]` (steps of 0.005) and the RMS deviation after it.
+fn best_shift(front: &[(f64, f64)]) -> (f64, f64) {
+    (-100..=100)
         .map(|k| k as f64 * 0.005)
-        .map(|dt| (dt, rms(dt)))
+        .map(|dt| (dt, shifted_rms(front, dt)))
         .min_by(|a, b| a.1.total_cmp(&b.1))
-        .unwrap();
+        .unwrap()
+}
+
+fn surge_front(overrides: &[&str]) {
+    let front = computed_front(overrides);
+    let data = fitted_data();
+    assert!(data.len() >= 4);
+    let (best_dt, best_rms) = best_shift(&front);
     println!(
         "unshifted RMS deviation {:.1} %, best shift dT = {best_dt:.3}, RMS after shift {:.2} %",
-        100.0 * rms(0.0),
+        100.0 * shifted_rms(&front, 0.0),
         100.0 * best_rms
     );
     for p in &data {
@@ -107,6 +127,7 @@ fn surge_front(overrides: &[&str]) {
             common::interp(&front, p.0)
         );
     }
+    // 1. best time shift: Z_sim(T - dT) ~ Z_exp(T)
     assert!((0.0..=0.45).contains(&best_dt), "time shift {best_dt}");
     // 2. shape after the shift
     assert!(best_rms < 0.03, "RMS after shift {best_rms}");
@@ -115,6 +136,56 @@ fn surge_front(overrides: &[&str]) {
         assert!(
             z <= 1.0 + 2.0 * t + 0.02,
             "front {z} beyond the shallow-water bound at T = {t}"
+        );
+    }
+}
+
+/// Convergence of the front with resolution, `a/dx = 25, 50, 100` (1,250 to 20,000
+/// particles), for both schemes. The computed front converges to a limit of its own: the
+/// RMS difference of `Z` over `T in [0.8, 2.6]` between successive resolutions must fall
+/// (observed order `log2` of their ratio, printed), and at every resolution the fit to
+/// the measurements keeps the bounds of the CI test (time shift in `[0, 0.45]`; RMS after
+/// it below 3 %, plus `dx/a` at the coarse resolution, where the front is a particle
+/// position known only to a spacing).
+#[test]
+#[ignore = "long: about 10 minutes in --release"]
+fn surge_front_converges() {
+    let times: Vec<f64> = (0..=36).map(|k| 0.8 + 0.05 * k as f64).collect();
+    for scheme in ["classical", "rdivu"] {
+        let mut fronts = Vec::new();
+        for dx in [0.04, 0.02, 0.01] {
+            let (kind, dx_key) = (format!("scheme.kind={scheme}"), format!("dx={dx}"));
+            let front = computed_front(&[&kind, &dx_key]);
+            let (dt, rms) = best_shift(&front);
+            println!(
+                "{scheme}, a/dx = {:.0}: best shift dT = {dt:.3}, RMS after it {:.2} %, Z at the measured T: {:?}",
+                1.0 / dx,
+                100.0 * rms,
+                fitted_data()
+                    .iter()
+                    .map(|p| (1e3 * common::interp(&front, p.0)).round() / 1e3)
+                    .collect::<Vec<_>>()
+            );
+            assert!((0.0..=0.45).contains(&dt), "{scheme}, dx {dx}: shift {dt}");
+            assert!(rms < 0.03 + dx, "{scheme}, dx {dx}: RMS after shift {rms}");
+            fronts.push(front);
+        }
+        let diff = |a: &[(f64, f64)], b: &[(f64, f64)]| {
+            (times
+                .iter()
+                .map(|&t| (common::interp(a, t) - common::interp(b, t)).powi(2))
+                .sum::<f64>()
+                / times.len() as f64)
+                .sqrt()
+        };
+        let (d1, d2) = (diff(&fronts[0], &fronts[1]), diff(&fronts[1], &fronts[2]));
+        println!(
+            "{scheme}: RMS change of Z, a/dx 25 -> 50 {d1:.4}, 50 -> 100 {d2:.4}, observed order {:.2}",
+            (d1 / d2).log2()
+        );
+        assert!(
+            d2 < d1,
+            "{scheme}: the front does not converge ({d1} then {d2})"
         );
     }
 }
