@@ -35,6 +35,7 @@ pub mod arch;
 pub mod body;
 pub mod boundary;
 pub mod case;
+pub mod decomposition;
 pub mod eos;
 pub mod integrate;
 pub mod io;

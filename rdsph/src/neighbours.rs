@@ -205,6 +205,22 @@ impl<const D: usize> CellGrid<D> {
         self.cell
     }
 
+    /// The corner of cell 0 (m).
+    pub fn origin(&self) -> Vector<D> {
+        self.origin
+    }
+
+    /// Cells along each axis.
+    pub fn dims(&self) -> [usize; D] {
+        self.dims
+    }
+
+    /// The linear index of the cell of `x` (first axis fastest; a point off the grid in
+    /// the edge cell nearest it).
+    pub fn cell_of(&self, x: &Vector<D>) -> usize {
+        self.cell_index(x)
+    }
+
     /// Point indices in cell order. Reordering the particle arrays by this permutation makes
     /// every cell a contiguous block of memory ([`CellGrid::sort_points`]). Empty when the
     /// points are already in cell order ([`CellGrid::is_sorted`]).
