@@ -5,6 +5,7 @@
 
 use std::ops::{Add, AddAssign, Div, Index, IndexMut, Mul, Neg, Sub, SubAssign};
 
+pub mod exact_sum;
 pub mod gather;
 mod mixed;
 pub use mixed::{Lane, Lanes32, Stored, LANES32};
