@@ -1,6 +1,7 @@
 //! Global diagnostics of the fluid, the columns of `run.csv` (docs/output.md).
 
 use super::snapshot::DivU;
+use crate::math::exact_sum::ExactSum;
 use crate::math::Real;
 use crate::particles::Fluid;
 
@@ -22,24 +23,32 @@ pub struct Diagnostics {
 impl Diagnostics {
     /// The diagnostics of `fluid`, `div_u` its divergence: its norms are taken over the
     /// interior of the fluid (volume-weighted RMS and maximum over [`DivU::interior`]).
-    /// Summed in index order, so the same for any thread count.
+    /// The sums are exact and rounded once ([`ExactSum`]): the same bits for any order of
+    /// the particles, any thread count and any split between ranks.
     pub fn of<const D: usize>(fluid: &Fluid<D>, div_u: &DivU) -> Self {
         let f = fluid;
         let mut d = Diagnostics::default();
-        let mut vol = 0.0;
-        let mut div2 = 0.0;
+        let (mut energy, mut mass, mut vol, mut div2) = (
+            ExactSum::new(),
+            ExactSum::new(),
+            ExactSum::new(),
+            ExactSum::new(),
+        );
         for i in 0..f.len() {
             let v2 = f.v[i].norm2();
-            d.kinetic_energy += 0.5 * f.mass[i] * v2;
-            d.mass += f.mass[i];
+            energy.add(0.5 * f.mass[i] * v2);
+            mass.add(f.mass[i]);
             d.max_speed = d.max_speed.max(v2.sqrt());
             if div_u.interior(i) {
                 let (vi, di) = (f.mass[i] / f.rho[i], div_u.at[i].value);
-                vol += vi;
-                div2 += vi * di * di;
+                vol.add(vi);
+                div2.add(vi * di * di);
                 d.div_u_max = d.div_u_max.max(di.abs());
             }
         }
+        d.kinetic_energy = energy.value();
+        d.mass = mass.value();
+        let (vol, div2) = (vol.value(), div2.value());
         d.div_u_l2 = if vol > 0.0 { (div2 / vol).sqrt() } else { 0.0 };
         d
     }
