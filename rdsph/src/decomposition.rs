@@ -179,6 +179,43 @@ impl<const D: usize> Decomposition<D> {
         halo
     }
 
+    /// The ranks other than its owner whose halo holds the cell of linear index `cell`
+    /// (the owners of the cells around it), in increasing order: where a particle in that
+    /// cell must be sent after every update of its state.
+    pub fn sharing_ranks(&self, cell: usize) -> Vec<usize> {
+        let own = self.owner[cell];
+        let mut ranks = Vec::new();
+        self.around(cell, |n| {
+            let q = self.owner[n];
+            if q != own && !ranks.contains(&(q as usize)) {
+                ranks.push(q as usize);
+            }
+        });
+        ranks.sort_unstable();
+        ranks
+    }
+
+    /// What a rank sends to the others: for particles in the cells `cells` (the rank's
+    /// own particles, in its order), `sends[q]` lists the positions in `cells` of those
+    /// that rank `q` holds in its halo, in that order (empty for the rank itself and for
+    /// ranks that are not neighbours).
+    pub fn sends(&self, cells: &[u32]) -> Vec<Vec<u32>> {
+        let mut sends = vec![Vec::new(); self.ranks()];
+        let mut last: Option<(u32, Vec<usize>)> = None;
+        for (i, &c) in cells.iter().enumerate() {
+            // particles come in cell order: ask the grid once per cell
+            if last.as_ref().is_none_or(|l| l.0 != c) {
+                last = Some((c, self.sharing_ranks(c as usize)));
+            }
+            if let Some((_, ranks)) = &last {
+                for &q in ranks {
+                    sends[q].push(i as u32);
+                }
+            }
+        }
+        sends
+    }
+
     /// Calls `f` with the linear index of every cell in the `3^D` block around `cell`,
     /// `cell` itself included, each once; off the grid along an axis that does not
     /// repeat there is no cell, across a periodic face the walk wraps.
@@ -395,6 +432,46 @@ mod tests {
         check::<2>(2000, 5, &[0, 1], 3);
         check::<3>(4000, 4, &[], 4);
         check::<3>(4000, 3, &[1, 2], 5);
+    }
+
+    /// Every rank's particles sent to rank `r` are exactly the particles in `r`'s halo
+    /// cells, each sent once, by its owner, in the owner's order.
+    #[test]
+    fn the_sends_deliver_each_halo_particle_once() {
+        fn check<const D: usize>(dims: [usize; D], periodic: Periodic<D>, ranks: usize) {
+            let d = Decomposition::new(dims, periodic, ranks, |c| 1.0 + (c % 3) as f64);
+            let cells: usize = dims.iter().product();
+            // three particles in every other cell, numbered globally in cell order
+            let cell_of: Vec<u32> = (0..cells as u32)
+                .filter(|c| c % 2 == 0)
+                .flat_map(|c| [c, c, c])
+                .collect();
+            let mut received = vec![Vec::new(); ranks];
+            for q in 0..ranks {
+                let own: Vec<usize> = (0..cell_of.len())
+                    .filter(|&i| d.owner(cell_of[i] as usize) == q)
+                    .collect();
+                let own_cells: Vec<u32> = own.iter().map(|&i| cell_of[i]).collect();
+                let sends = d.sends(&own_cells);
+                assert!(sends[q].is_empty());
+                for (r, list) in sends.iter().enumerate() {
+                    assert!(list.windows(2).all(|w| w[0] < w[1]), "in order");
+                    received[r].extend(list.iter().map(|&k| own[k as usize]));
+                }
+            }
+            for (r, got) in received.iter_mut().enumerate() {
+                let halo = d.halo(r);
+                let mut expected: Vec<usize> = (0..cell_of.len())
+                    .filter(|&i| halo.binary_search(&cell_of[i]).is_ok())
+                    .collect();
+                got.sort_unstable();
+                expected.sort_unstable();
+                assert_eq!(*got, expected, "rank {r}");
+            }
+        }
+        check([13, 9], Periodic::none(), 4);
+        check([8, 8], on(&[0, 1]), 5);
+        check([7, 5, 6], on(&[2]), 3);
     }
 
     /// A range of the curve is compact: on a 64 x 64 grid cut in 16, each rank's halo is
