@@ -719,19 +719,6 @@ pub fn sloshing(out: &Path, set: &[String], threads: Option<usize>, overwrite: b
     Ok(())
 }
 
-/// `series` at `t`, linear between its points; the end values outside.
-fn at(series: &[(f64, f64)], t: f64) -> f64 {
-    let k = series.partition_point(|p| p.0 < t);
-    match k {
-        0 => series.first().map_or(f64::NAN, |p| p.1),
-        k if k == series.len() => series[k - 1].1,
-        k => {
-            let (a, b) = (series[k - 1], series[k]);
-            a.1 + (t - a.0) / (b.0 - a.0).max(1e-300) * (b.1 - a.1)
-        }
-    }
-}
-
 /// `rdsph figures dambreak`: the surge front of the dam break on a dry bed
 /// (`cases/dambreak.toml`, column `a = 1 m` wide and `2a` high) with R-div(u) and classical
 /// SPH against Martin & Moyce (1952), up to `T = t sqrt(2g/a) = 3`, into `out`:
@@ -795,16 +782,16 @@ pub fn dambreak(out: &Path, set: &[String], threads: Option<usize>, overwrite: b
     );
     for (c, (dir, scheme)) in dirs.iter().zip(SCHEMES).enumerate() {
         let mut front = Vec::new();
-        for (t, _) in rdsph::io::list_snapshots(dir).map_err(|e| anyhow!(e))? {
-            let (_, snap) = snapshot_at(dir, Some(t))?;
+        for (t, path) in rdsph::io::list_snapshots(dir).map_err(|e| anyhow!(e))? {
+            let snap = rdsph::io::vtk::read_vtu(&path).map_err(|e| anyhow!(e))?;
             let z = fluid_xy(&snap).iter().map(|p| p.0).fold(f64::MIN, f64::max) / A;
             let _ = writeln!(csv, "{scheme},{},{z}", t * ts);
-            front.push((t * ts, z));
+            front.push(vec![t * ts, z]);
         }
         // Z_sim(T - dT) ~ Z_exp(T): the gate of the experiment delays its time origin
         let rms = |dt: f64| {
             (fit.iter()
-                .map(|p| ((at(&front, p.0 - dt) - p.1) / p.1).powi(2))
+                .map(|p| ((interpolate(&front, 0, 1, p.0 - dt) - p.1) / p.1).powi(2))
                 .sum::<f64>()
                 / fit.len().max(1) as f64)
                 .sqrt()
@@ -822,7 +809,7 @@ pub fn dambreak(out: &Path, set: &[String], threads: Option<usize>, overwrite: b
         );
         curves.push(plot::Curve {
             name: scheme.to_string(),
-            points: front,
+            points: front.iter().map(|r| (r[0], r[1])).collect(),
             colour: c + 1,
             stroke: plot::Stroke::Solid,
         });
@@ -1064,8 +1051,8 @@ pub fn elliptical_drop(
         let mut series = (Vec::new(), Vec::new());
         let mut first = None;
         let mut last = (0.0, 0.0, 0.0);
-        for (t, _) in &list {
-            let (_, snap) = snapshot_at(dir, Some(*t))?;
+        for (t, path) in &list {
+            let snap = rdsph::io::vtk::read_vtu(path).map_err(|e| anyhow!(e))?;
             let (a, b) = moment_semi_axes(&snap)?;
             let (a0, b0) = *first.get_or_insert((a, b));
             let (a, b) = (a / a0, b / b0);
